@@ -4,7 +4,7 @@ Run: python benchmarks/bench_cycle.py [SCENARIO.toml] [--variant cvt] [--repeat 
 run (median of the repeats; FMUs built and contact tables cached beforehand, instantiation included), the
 microseconds per communication step, and a breakdown per FMU of the time spent in its FMI calls (setReal +
 doStep, getReal) and in the master's own loop, measured in one extra instrumented run. A last line measures the
-fixed cost of one pythonfmu FMI call with a trivial call (getReal of one output of the driver FMU).
+fixed cost of one FMI call through ctypes (getReal of one output of the driver FMU, answered by the C layer).
 """
 
 import argparse
@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from vehicle import master
-from vehicle.scenario import SCENARIOS, load_scenario
+from vehicle.scenario import cycle_path, load_scenario
 from vehicle.study import run_variant, stop_time
 
 
@@ -52,12 +52,12 @@ def timed_breakdown(scenario, variant):
 
 
 def fmi_call_cost():
-    """Median cost [us] of one getReal of one output of the driver FMU (pythonfmu's fixed cost per FMI call)."""
+    """Median cost [us] of one getReal of one output of the driver FMU (the fixed cost of an FMI call)."""
     from fmpy import extract
 
     from vehicle.build import fmu_path
 
-    path = str(fmu_path("driver"))
+    path = str(fmu_path("driver", cycles=[str(cycle_path("wltc3b"))]))
     inst = master._Instance("driver", master.Component(path), extract(path))
     f = inst.fmu
     f.setupExperiment(startTime=0.0)
@@ -77,7 +77,7 @@ def fmi_call_cost():
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", nargs="?", default=str(SCENARIOS / "midsize_wltc3b.toml"))
+    parser.add_argument("scenario", nargs="?", default="midsize_wltc3b")
     parser.add_argument("--variant", default="cvt", choices=("cvt", "ideal_cvt", "stepped"))
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
@@ -100,7 +100,7 @@ def main():
     rest = total - sum(spent.values())
     print(f"  {'master loop, recording, set-up':42s} {rest:6.2f} s  {rest / steps * 1e6:6.1f} us/step  "
           f"{100 * rest / total:5.1f} %")
-    print(f"fixed cost of one pythonfmu FMI call (getReal of one variable): {fmi_call_cost():.2f} us")
+    print(f"fixed cost of one FMI call through ctypes (getReal of one variable): {fmi_call_cost():.2f} us")
 
 
 if __name__ == "__main__":

@@ -51,7 +51,8 @@ def main():
         per_point = []
         for r, t in cases:
             try:
-                per_point.append(median_time(lambda: steady_state(v, w, fn, ideal_ratio=r, input_torque_Nm=t), args.repeat))
+                solve = lambda v=v, fn=fn, r=r, t=t: steady_state(v, w, fn, ideal_ratio=r, input_torque_Nm=t)
+                per_point.append(median_time(solve, args.repeat))
             except ValueError:
                 pass  # beyond capacity at this ratio
         print(f"steady-state operating point, {name:13s}: median {statistics.median(per_point) * 1e3:.2f} ms, "

@@ -41,7 +41,7 @@ def main():
                 err_f = max(err_f, abs(f - f_ref) / f_lim)
                 err_m = max(err_m, abs(m - m_ref) / m0)
         hc, h, s = CONTACTS["HT input, R = 24"]
-        t = statistics.median(timeit.repeat(lambda: evaluate(hc, h, 0.05, s, q), number=200, repeat=5)) / 200
+        t = statistics.median(timeit.repeat(lambda hc=hc, h=h, s=s, q=q: evaluate(hc, h, 0.05, s, q), number=200, repeat=5)) / 200
         print(f"{n:3d} x {n:<3d} ({2 * n * n:5d} nodes) | {err_f:.1e} | {err_m:.1e} | {t * 1e6:.0f} us")
 
 

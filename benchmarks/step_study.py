@@ -10,7 +10,7 @@ import argparse
 import dataclasses
 import time
 
-from vehicle.scenario import SCENARIOS, load_scenario
+from vehicle.scenario import load_scenario
 from vehicle.study import run_variant, summarise
 
 
@@ -23,7 +23,7 @@ def main():
     print(f"{'cycle':15s} {'step s':>7s} {'L/100km':>8s} {'balance %':>9s} {defects:>52s} {'rms km/h':>8s} "
           f"{'wall s':>7s}")
     for cycle in args.cycles:
-        base = load_scenario(SCENARIOS / f"midsize_{cycle}.toml")
+        base = load_scenario(f"midsize_{cycle}")
         for step in args.steps:
             scenario = dataclasses.replace(base, step_s=step, cvt={**base.cvt, "max_internal_step_s": step})
             t0 = time.perf_counter()

@@ -2,7 +2,12 @@
 
 import math
 
-__all__ = ["check_range", "check_positive", "check_choice"]
+__all__ = ["check_range", "check_positive", "check_choice", "StepRejected"]
+
+
+class StepRejected(RuntimeError):
+    """A model could not advance over a step (bad input or a failed solve); its state is unchanged, so that the
+    caller (an FMU: fmi2Discard) may retry with other inputs or a shorter step."""
 
 
 def _describe(lo, hi, lo_open, hi_open):

@@ -1,18 +1,23 @@
-"""Command line interface: ``cvt-fmu steady | map | build-fmu | figures``; each subcommand only calls library functions."""
+"""Command line interface of the CVT: ``steady | map | figures`` (``python -m cvt_fmu``); the ``cvt-fmu`` command
+(vehicle.cli) adds the FMU builds and the powertrain's. Each subcommand only calls library functions."""
 
 import argparse
 import json
+import logging
 import math
+import re
 import sys
 
 import numpy as np
 
+from .interface import variator_from
 from .steady import DEFAULT_MAX_CREEP, TractionLimitError, steady_state
-from .variators import VARIATORS, make_variator
+from .variators import VARIATORS
 
-__all__ = ["main", "build_parser", "add_subcommands"]
+__all__ = ["main", "build_parser", "add_subcommands", "parse_settings", "run"]
 
 RPM = math.pi / 30.0
+_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
 def _parse_value(text):
@@ -21,20 +26,22 @@ def _parse_value(text):
             return kind(text)
         except ValueError:
             pass
-    return {"inf": math.inf}.get(text, text)
+    return {"true": True, "false": False, "inf": math.inf}.get(text.lower(), text)
 
 
-def _variator(args):
+def parse_settings(items) -> dict:
+    """``--set NAME=VALUE`` items as a dict (numbers, true/false and inf parsed)."""
     params = {}
-    for item in args.set or ():
+    for item in items or ():
         if "=" not in item:
             raise ValueError(f"--set {item!r}: expected NAME=VALUE")
         key, value = item.split("=", 1)
-        params[key] = _parse_value(value)
-    try:
-        return make_variator(args.variator, **params)
-    except TypeError as err:
-        raise ValueError(f"--set: {err}") from None
+        params[key.strip()] = _parse_value(value.strip())
+    return params
+
+
+def _variator(args):
+    return variator_from(args.variator, parse_settings(args.set))
 
 
 def _normal_force(variator, args):
@@ -46,7 +53,8 @@ def _normal_force(variator, args):
 def _add_variator_args(p):
     p.add_argument("--variator", required=True, choices=tuple(VARIATORS))
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="override a variator parameter, e.g. --set n_balls=3 (repeatable)")
+                   help="override a variator parameter, e.g. --set n_balls=3 or --set fluid.temperature_C=120 "
+                        "(repeatable)")
     force = p.add_mutually_exclusive_group(required=True)
     force.add_argument("--normal-force", type=float, metavar="N", help="normal force of the input contact [N]")
     force.add_argument("--load-parameter", type=float, metavar="RE", help="load parameter R of Carbone eq 40 [-]")
@@ -65,7 +73,7 @@ def _cmd_steady(args):
         kwargs["output_torque_Nm"] = args.output_torque
     op = steady_state(v, args.input_speed_rpm * RPM, fn, max_creep=args.max_creep, **kwargs)
     if args.json:
-        print(json.dumps(op.to_dict(), indent=2))
+        print(json.dumps(op.to_dict(), indent=2, allow_nan=False))
         return
     print(f"{v.name}: ideal ratio {op.ideal_ratio:.4f} (tilt {math.degrees(op.tilt_angle_rad):.3f} deg), "
           f"actual ratio {op.actual_ratio:.4f}")
@@ -88,6 +96,9 @@ def _cmd_map(args):
     v = _variator(args)
     fn = _normal_force(v, args)
     lo, hi = v.ratio_range
+    for name in ("ratios", "torques"):
+        if getattr(args, name) < 1:
+            raise ValueError(f"--{name} = {getattr(args, name)} must be at least 1")
     ratios = np.geomspace(max(lo, args.ratio_min or lo), min(hi, args.ratio_max or hi), args.ratios)
     torques = np.linspace(args.torque_max / args.torques, args.torque_max, args.torques)
     speeds = np.asarray(args.speeds_rpm, dtype=float) * RPM
@@ -96,12 +107,6 @@ def _cmd_map(args):
     m.save(stem)
     m.plot(stem + ".png")
     print(f"wrote {stem}.npz/.json/.csv/.png ({m.feasible.sum()} of {m.feasible.size} points feasible)")
-
-
-def _cmd_build_fmu(args):
-    from .fmu_build import build_fmu
-
-    print(build_fmu(args.variator, args.output))
 
 
 def _cmd_figures(args):
@@ -119,7 +124,7 @@ def build_parser():
 
 
 def add_subcommands(sub):
-    """Add steady, map, build-fmu and figures to an argparse subparsers object."""
+    """Add steady, map and figures to an argparse subparsers object."""
     p = sub.add_parser("steady", help="steady-state operating point of a variator")
     _add_variator_args(p)
     ratio = p.add_mutually_exclusive_group(required=True)
@@ -147,26 +152,39 @@ def add_subcommands(sub):
     p.add_argument("--workers", type=int, default=None, help="processes (default: all CPUs)")
     p.set_defaults(func=_cmd_map)
 
-    p = sub.add_parser("build-fmu", help="build the dynamic CVT as an FMI 2.0 co-simulation FMU")
-    p.add_argument("--variator", choices=tuple(VARIATORS), default="planetary")
-    p.add_argument("-o", "--output", required=True, metavar="PATH.fmu")
-    p.set_defaults(func=_cmd_build_fmu)
-
     p = sub.add_parser("figures", help="reproduce the papers' figures (PNG + CSV + JSON)")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
-    p.add_argument("--only", nargs="+", metavar="NAME", help="subset of figure names")
+    from .figures import FIGURES
+
+    p.add_argument("--only", nargs="+", metavar="NAME", choices=sorted(FIGURES),
+                   help=f"subset of figure names: {', '.join(sorted(FIGURES))}")
     p.set_defaults(func=_cmd_figures)
 
 
-def main(argv=None):
-    """Entry point; returns the exit status (0 ok, 1 bad input or traction limit, 2 usage error)."""
-    args = build_parser().parse_args(argv)
+def run(parser, argv=None):
+    """Parse ``argv`` (negative numbers in exponent form, ``-1e2``, are values) and run the subcommand; returns the
+    exit status: 0 ok, 1 bad input or a failure (the reason on stderr), 2 usage error."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    joined = []
+    for token in argv:  # argparse takes "-1e2" for an option: attach it to the option before it
+        if joined and joined[-1].startswith("--") and "=" not in joined[-1] and _NUMBER.match(token):
+            joined[-1] = f"{joined[-1]}={token}"
+        else:
+            joined.append(token)
+    args = parser.parse_args(joined)
+    logging.basicConfig(level=logging.INFO, format="cvt-fmu: %(message)s")  # what a cold cache computes, and why
     try:
         args.func(args)
-    except (ValueError, TractionLimitError, RuntimeError) as err:
+    except (ValueError, TractionLimitError, RuntimeError, OSError) as err:  # CoSimulationError is a RuntimeError
         print(f"cvt-fmu {args.command}: error: {err}", file=sys.stderr)
         return 1
     return 0
+
+
+def main(argv=None):
+    """Entry point of ``python -m cvt_fmu``; returns the exit status (0 ok, 1 bad input or traction limit, 2 usage
+    error)."""
+    return run(build_parser(), argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

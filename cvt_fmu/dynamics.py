@@ -7,148 +7,220 @@ discrete energy audit.
 
 Ports: input torque in, input speed out (the input disc carries the inertia); load-side speed in, output
 torque out through the compliant shaft; the ideal-ratio command and, with external clamping, the normal force.
+The inputs and outputs are declared once here (:data:`INPUTS`, :data:`OUTPUTS`); the kernel declares the same
+names in C (cvt_kernel.h) and :func:`cvt_fmu.kernel.load_kernel` checks them against these.
 """
 
+from __future__ import annotations
+
 import ctypes
+import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from enum import IntEnum
 
 import numpy as np
 
-from ._checks import check_choice, check_positive, check_range
-from .kernel import CModel, load_kernel
-from .tables import DEFAULT_GRID, TableGrid, variator_tables
+from ._checks import StepRejected, check_range
+from .kernel import load_kernel
+from .schema import Input, Output, check_fields, field
+from .tables import DEFAULT_GRID, GRID_NAMES, TableGrid, variator_tables
 from .variators import Variator
 
-__all__ = ["DynamicParameters", "DynamicCVT", "DynamicsError", "OUTPUTS", "CLAMPING_MODES", "default_normal_force_N"]
+__all__ = ["Clamping", "DynamicParameters", "DynamicCVT", "DynamicsError", "INPUTS", "OUTPUTS",
+           "default_normal_force_N", "design_scalars", "kernel_parameters", "resolve_parameters"]
 
-CLAMPING_MODES = ("constant", "cam", "external")
 
-# name, unit, description; the order is the kernel's output order (dynamics.c, enum O_*)
-OUTPUTS = (
-    ("input_speed_rad_s", "rad/s", "Speed of the input disc (and of the input-side inertia lumped on it)"),
-    ("output_torque_Nm", "N.m", "Torque of the compliant output shaft on the load (positive when the CVT drives)"),
-    ("output_speed_rad_s", "rad/s", "Speed of the output disc, positive in the load's direction"),
-    ("roller_speed_rad_s", "rad/s", "Spin speed of each roller (ball) about its own axis"),
-    ("idler_speed_rad_s", "rad/s", "Speed of the sun (planetary only; 0 otherwise)"),
-    ("actual_ratio", "1", "Output over input disc speed"),
-    ("ideal_ratio", "1", "Ideal (no-creep) speed ratio at the present tilt"),
-    ("tilt_angle_rad", "rad", "Tilt angle of the rollers"),
-    ("efficiency", "1", "Instantaneous efficiency: delivered over absorbed power, losses at the present state"),
-    ("speed_efficiency", "1", "Speed part of the efficiency (actual over ideal ratio, forward power flow)"),
-    ("torque_efficiency", "1", "Torque part of the efficiency (efficiency over speed efficiency)"),
-    ("loss_slip_W", "W", "Creep (slip) loss power of all contacts"),
-    ("loss_spin_W", "W", "Spin loss power of all contacts"),
-    ("loss_bearing_W", "W", "Bearing loss power (rollers and sun)"),
-    ("creep_input", "1", "Creep coefficient of the input contact (Carbone eq 3, planetary eq 10)"),
-    ("creep_idler", "1", "Creep coefficient of the sun contact (planetary eq 11; 0 otherwise)"),
-    ("creep_output", "1", "Creep coefficient of the output contact (Carbone eq 3, planetary eq 12)"),
-    ("max_pressure_Pa", "Pa", "Largest Hertz pressure of all contacts"),
-    ("traction_safety_factor", "1", "Smallest ratio of a contact's traction at the creep limit to its present traction"),
-    ("traction_reserve", "1", "1 - 1 / traction safety factor"),
-    ("contact_normal_force_N", "N", "Normal force of the input contact (from the clamping law)"),
-    ("clamping_force_N", "N", "Axial clamping force on the input disc"),
-    ("ratio_command_saturated", "1", "1 when the ratio command lies outside the admissible range and was saturated"),
-    ("energy_input_J", "J", "Cumulative energy received at the input"),
-    ("energy_output_J", "J", "Cumulative energy delivered to the load through the shaft"),
-    ("energy_slip_J", "J", "Cumulative creep (slip) loss"),
-    ("energy_spin_J", "J", "Cumulative spin loss"),
-    ("energy_bearing_J", "J", "Cumulative bearing loss"),
-    ("energy_shaft_damping_J", "J", "Cumulative loss in the output shaft's damper"),
-    ("energy_kinetic_J", "J", "Kinetic energy of the discs, rollers and sun"),
-    ("energy_elastic_J", "J", "Elastic energy of the output shaft"),
-    ("energy_balance_residual_J", "J", "Input - output - losses - change of stored energy (round-off only)"),
-    ("input_power_W", "W", "Input torque times input speed"),
-    ("output_power_W", "W", "Output torque times load speed"),
+class Clamping(IntEnum):
+    """Clamping law of the input contact's normal force (FMU parameter ``clamping_mode``)."""
+
+    CONSTANT = 0  #: ``normal_force_N``
+    CAM = 1  #: ``cam_preload_N`` + ``cam_gain_N_per_Nm`` |input torque|
+    EXTERNAL = 2  #: the input ``normal_force_command_N``
+
+
+INPUTS = (
+    Input("input_torque_Nm", 0.0, "N.m", "Torque applied to the input shaft (positive driving; negative: reverse "
+          "power flow)", min=-1e5, max=1e5),
+    Input("load_speed_rad_s", 0.0, "rad/s", "Speed of the load side of the output shaft, positive in the output's "
+          "direction", min=-1e4, max=1e4),
+    Input("ratio_command", 1.0, "1", "Commanded ideal speed ratio (saturated to the admissible range)", min=0.0,
+          max=1e3),
+    Input("normal_force_command_N", 0.0, "N", "Normal force of the input contact, used with external clamping "
+          "(clamping_mode 2; limited to the tables' range)", min=0.0, max=1e7),
 )
-_INDEX = {name: k for k, (name, _, _) in enumerate(OUTPUTS)}
+OUTPUTS = (
+    Output("input_speed_rad_s", "rad/s", "Speed of the input disc (and of the input-side inertia lumped on it)"),
+    Output("output_torque_Nm", "N.m", "Torque of the compliant output shaft on the load (positive when the CVT drives)"),
+    Output("output_speed_rad_s", "rad/s", "Speed of the output disc, positive in the load's direction"),
+    Output("roller_speed_rad_s", "rad/s", "Spin speed of each roller (ball) about its own axis"),
+    Output("idler_speed_rad_s", "rad/s", "Speed of the sun (planetary only; 0 otherwise)"),
+    Output("actual_ratio", "1", "Output over input disc speed"),
+    Output("ideal_ratio", "1", "Ideal (no-creep) speed ratio at the present tilt"),
+    Output("tilt_angle_rad", "rad", "Tilt angle of the rollers"),
+    Output("efficiency", "1", "Efficiency of the variator: power the contacts deliver to the output disc over the "
+           "power they take from the input disc (inertia excluded; falls with the power ratio in gross slip)"),
+    Output("speed_efficiency", "1", "Speed part of the efficiency (actual over ideal ratio, forward power flow)"),
+    Output("torque_efficiency", "1", "Torque part of the efficiency (efficiency over speed efficiency)"),
+    Output("loss_slip_W", "W", "Creep (slip) loss power of all contacts"),
+    Output("loss_spin_W", "W", "Spin loss power of all contacts"),
+    Output("loss_bearing_W", "W", "Bearing loss power (rollers and sun)"),
+    Output("creep_input", "1", "Creep coefficient of the input contact (Carbone eq 3, planetary eq 10)"),
+    Output("creep_idler", "1", "Creep coefficient of the sun contact (planetary eq 11; 0 otherwise)"),
+    Output("creep_output", "1", "Creep coefficient of the output contact (Carbone eq 3, planetary eq 12)"),
+    Output("max_pressure_Pa", "Pa", "Largest Hertz pressure of all contacts"),
+    Output("traction_safety_factor", "1", "Smallest ratio of a contact's traction at the creep limit to its present "
+           "traction (below 1: gross slip)"),
+    Output("traction_reserve", "1", "1 - 1 / traction safety factor"),
+    Output("contact_normal_force_N", "N", "Normal force of the input contact (from the clamping law)"),
+    Output("clamping_force_N", "N", "Axial clamping force on the input disc"),
+    Output("ratio_command_saturated", "1", "1 when the ratio command lies outside the admissible range and was "
+           "saturated"),
+    Output("energy_input_J", "J", "Cumulative energy received at the input"),
+    Output("energy_output_J", "J", "Cumulative energy delivered to the load through the shaft"),
+    Output("energy_slip_J", "J", "Cumulative creep (slip) loss"),
+    Output("energy_spin_J", "J", "Cumulative spin loss"),
+    Output("energy_bearing_J", "J", "Cumulative bearing loss"),
+    Output("energy_shaft_damping_J", "J", "Cumulative loss in the output shaft's damper"),
+    Output("energy_kinetic_J", "J", "Kinetic energy of the discs, rollers and sun"),
+    Output("energy_elastic_J", "J", "Elastic energy of the output shaft"),
+    Output("energy_balance_residual_J", "J", "Input - output - losses - change of stored energy (round-off only)"),
+    Output("input_power_W", "W", "Input torque times input speed"),
+    Output("output_power_W", "W", "Output torque times load speed"),
+    Output("gross_slip", "1", "1 while a rolling contact (above 0.5 m/s) works beyond the creep limit (traction safety "
+           "factor below 1): the demand exceeds the traction capacity and the variator slides"),
+    Output("normal_force_limited", "1", "1 when the clamping law's or the command's normal force was limited to the "
+           "range of the contact tables"),
+)
+INPUT_NAMES = tuple(v.name for v in INPUTS)
+OUTPUT_NAMES = tuple(v.name for v in OUTPUTS)
+_INDEX = {name: k for k, name in enumerate(OUTPUT_NAMES)}
 _DP = ctypes.POINTER(ctypes.c_double)
 
 
-class DynamicsError(RuntimeError):
+class DynamicsError(StepRejected):
     """The kernel could not advance (bad input or a failed implicit solve); the state is unchanged."""
 
 
-def default_normal_force_N(variator):
+def default_normal_force_N(variator: Variator) -> float:
     """The papers' normal force: 1.5 kN for the planetary CVT, the one of load parameter R = 24 for the toroidal."""
     return 1500.0 if variator.name == "planetary" else variator.normal_force_from_load_parameter(24.0)
+
+
+def resolve_parameters(variator: Variator, p: DynamicParameters) -> DynamicParameters:
+    """``p`` with its constant normal force resolved (None: :func:`default_normal_force_N`)."""
+    return p if p.normal_force_N is not None else replace(p, normal_force_N=default_normal_force_N(variator))
+
+
+def _inertia(description):
+    return field(None, unit="kg.m2", min=0.0, max=100.0, min_open=True, optional=True,
+                 description=description + " (default: from the geometry and the density)")
 
 
 @dataclass(frozen=True)
 class DynamicParameters:
     """Parameters of the dynamic model (the variator's own parameters live in the Variator).
 
-    Attributes
-    ----------
-    input_disc_inertia_kg_m2, roller_inertia_kg_m2, idler_inertia_kg_m2, output_disc_inertia_kg_m2 :
-        Inertias [kg m^2] (one roller); None takes them from the geometry and the density
-        (:meth:`Variator.inertias_kg_m2`).
-    lumped_input_inertia_kg_m2 :
-        Input-side inertia lumped onto the input disc [kg m^2].
-    shaft_stiffness_Nm_per_rad, shaft_damping_Nms_per_rad :
-        Compliant output shaft between the output disc and the load.
-    actuator_time_constant_s, actuator_rate_limit_rad_s :
-        Tilt actuator: first-order lag towards the commanded tilt, with a rate limit.
-    clamping :
-        'constant' (normal_force_N), 'cam' (cam_preload_N + cam_gain_N_per_Nm |T_in|) or 'external' (an input).
-    normal_force_N :
-        Normal force of the input contact for constant clamping [N]; None: :func:`default_normal_force_N`.
-    cam_preload_N, cam_gain_N_per_Nm :
-        Cam loading law [N], [N per N m].
-    normal_force_min_N, normal_force_max_N :
-        Range of the tables (and of the normal force) for cam or external clamping [N].
-    min_film_thickness_m :
-        Floor of the film thickness at low rolling speed (mixed lubrication is not modelled) [m].
-    max_internal_step_s :
-        Largest internal integration step [s]; communication steps are split into equal substeps.
-    max_creep :
-        Creep coefficient at which a contact's traction defines its capacity (traction safety factor).
-    bearing_smoothing_speed_rad_s :
-        Bearing friction is smoothed to zero below about this speed (no stick-slip at rest).
+    Every field is declared with its unit, description and allowed range (:mod:`cvt_fmu.schema`). The inertias
+    and the constant normal force may be None: the inertias then come from the geometry and the density
+    (:meth:`Variator.inertias_kg_m2`), the force is :func:`default_normal_force_N`. The clamping law, its force
+    and its range shape the contact tables (structural); the rest only the integration.
     """
 
-    input_disc_inertia_kg_m2: float | None = None
-    roller_inertia_kg_m2: float | None = None
-    idler_inertia_kg_m2: float | None = None
-    output_disc_inertia_kg_m2: float | None = None
-    lumped_input_inertia_kg_m2: float = 0.0
-    shaft_stiffness_Nm_per_rad: float = 5000.0
-    shaft_damping_Nms_per_rad: float = 50.0
-    actuator_time_constant_s: float = 0.05
-    actuator_rate_limit_rad_s: float = 1.0
-    clamping: str = "constant"
-    normal_force_N: float | None = None
-    cam_preload_N: float = 2000.0
-    cam_gain_N_per_Nm: float = 60.0
-    normal_force_min_N: float = 1000.0
-    normal_force_max_N: float = 30000.0
-    min_film_thickness_m: float = 20e-9
-    max_internal_step_s: float = 2e-3
-    max_creep: float = 0.1
-    bearing_smoothing_speed_rad_s: float = 0.1
+    input_disc_inertia_kg_m2: float | None = _inertia("Inertia of the input disc(s)")
+    roller_inertia_kg_m2: float | None = _inertia("Inertia of one roller (ball) about its own axis")
+    idler_inertia_kg_m2: float | None = field(None, unit="kg.m2", min=0.0, max=100.0, optional=True,
+                                              description="Inertia of the sun (planetary; default: from the "
+                                                          "geometry and the density)")
+    output_disc_inertia_kg_m2: float | None = _inertia("Inertia of the output disc(s)")
+    lumped_input_inertia_kg_m2: float = field(0.0, unit="kg.m2", min=0.0, max=100.0,
+                                              description="Input-side inertia lumped onto the input disc")
+    shaft_stiffness_Nm_per_rad: float = field(5000.0, unit="N.m/rad", min=0.0, max=1e8, min_open=True,
+                                              description="Torsional stiffness of the compliant output shaft")
+    shaft_damping_Nms_per_rad: float = field(50.0, unit="N.m.s/rad", min=0.0, max=1e6,
+                                             description="Torsional damping of the compliant output shaft")
+    actuator_time_constant_s: float = field(0.05, unit="s", min=0.0, max=10.0,
+                                            description="Time constant of the tilt actuator's first-order lag")
+    actuator_rate_limit_rad_s: float = field(1.0, unit="rad/s", min=0.0, max=100.0, min_open=True,
+                                             description="Rate limit of the tilt actuator")
+    clamping_mode: int = field(Clamping.CONSTANT, choices=tuple(int(c) for c in Clamping), structural=True,
+                               type="Integer",
+                               description="Clamping law: 0 constant normal force, 1 cam (preload + gain |input "
+                                           "torque|), 2 external input")
+    normal_force_N: float | None = field(None, unit="N", min=0.0, max=1e6, min_open=True, optional=True,
+                                         structural=True, description="Normal force of the input contact under "
+                                                                      "constant clamping (default: the papers')")
+    cam_preload_N: float = field(2000.0, unit="N", min=0.0, max=1e6, description="Cam loading law: preload")
+    cam_gain_N_per_Nm: float = field(60.0, unit="N/(N.m)", min=0.0, max=1e4,
+                                     description="Cam loading law: normal force per N m of input torque")
+    normal_force_min_N: float = field(1000.0, unit="N", min=0.0, max=1e6, min_open=True, structural=True,
+                                      description="Smallest normal force of the tables (cam and external "
+                                                  "clamping)")
+    normal_force_max_N: float = field(30000.0, unit="N", min=0.0, max=1e6, min_open=True, structural=True,
+                                      description="Largest normal force of the tables (cam and external clamping)")
+    min_film_thickness_m: float = field(20e-9, unit="m", min=0.0, max=1e-5, min_open=True,
+                                        description="Floor of the film thickness at low rolling speed (mixed "
+                                                    "lubrication is not modelled)")
+    max_internal_step_s: float = field(2e-3, unit="s", min=1e-6, max=0.1,
+                                       description="Largest internal integration step; communication steps are "
+                                                   "split into equal substeps")
+    max_creep: float = field(0.1, min=0.0, max=0.5, min_open=True,
+                             description="Creep coefficient at which a contact's traction defines its capacity "
+                                         "(traction safety factor)")
+    bearing_smoothing_speed_rad_s: float = field(0.1, unit="rad/s", min=0.0, max=100.0, min_open=True,
+                                                 description="Bearing friction is smoothed to zero below about this "
+                                                             "speed (no stick-slip at rest)")
 
     def __post_init__(self):
-        for name in ("input_disc_inertia_kg_m2", "roller_inertia_kg_m2", "output_disc_inertia_kg_m2"):
-            if getattr(self, name) is not None:
-                check_positive(name, getattr(self, name))
-        if self.idler_inertia_kg_m2 is not None:
-            check_range("idler_inertia_kg_m2", self.idler_inertia_kg_m2, 0.0)
-        check_range("lumped_input_inertia_kg_m2", self.lumped_input_inertia_kg_m2, 0.0)
-        check_range("shaft_stiffness_Nm_per_rad", self.shaft_stiffness_Nm_per_rad, 0.0, lo_open=True)
-        check_range("shaft_damping_Nms_per_rad", self.shaft_damping_Nms_per_rad, 0.0)
-        check_range("actuator_time_constant_s", self.actuator_time_constant_s, 0.0)
-        check_positive("actuator_rate_limit_rad_s", self.actuator_rate_limit_rad_s)
-        check_choice("clamping", self.clamping, CLAMPING_MODES)
-        if self.normal_force_N is not None:
-            check_positive("normal_force_N", self.normal_force_N)
-        check_range("cam_preload_N", self.cam_preload_N, 0.0)
-        check_range("cam_gain_N_per_Nm", self.cam_gain_N_per_Nm, 0.0)
-        check_positive("normal_force_min_N", self.normal_force_min_N)
-        check_range("normal_force_max_N", self.normal_force_max_N, self.normal_force_min_N, lo_open=True)
-        check_positive("min_film_thickness_m", self.min_film_thickness_m)
-        check_range("max_internal_step_s", self.max_internal_step_s, 1e-6, 0.1)
-        check_range("max_creep", self.max_creep, 0.0, 0.5, lo_open=True)
-        check_positive("bearing_smoothing_speed_rad_s", self.bearing_smoothing_speed_rad_s)
+        check_fields(self)
+        object.__setattr__(self, "clamping_mode", Clamping(self.clamping_mode))
+        check_range("normal_force_max_N", self.normal_force_max_N, self.normal_force_min_N, 1e6, lo_open=True)
+
+    @property
+    def table_forces_N(self) -> np.ndarray:
+        """Normal-force nodes of the contact tables: the constant force, or 5 log-spaced ones over the range."""
+        if self.clamping_mode == Clamping.CONSTANT:
+            return np.array([self.normal_force_N])
+        return np.geomspace(self.normal_force_min_N, self.normal_force_max_N, DEFAULT_GRID.load_nodes)
+
+
+def design_scalars(variator: Variator, p: DynamicParameters) -> dict[str, float]:
+    """The kernel's design scalars (cvt_kernel.h, CVT_DESIGN) of a variator under the clamping law of ``p``
+    (with its normal force resolved)."""
+    c0 = variator.contacts(0.0) if variator.tilt_range_rad[0] <= 0.0 <= variator.tilt_range_rad[1] else \
+        variator.contacts(variator.tilt_range_rad[0])
+    w_roller = c0[0].body_radius_m / c0[0].roller_arm_m
+    nu = variator.fluid.kinematic_viscosity_mm2_s
+    if hasattr(variator, "thrust_bearing"):
+        bearing = {"roller_bearing_kind": 0, "rb_c0": variator.thrust_bearing.coefficient,
+                   "rb_x": variator.thrust_bearing.exponent, "rb_b": 0.0, "rb_c1": 0.0, "ib_c0": 0.0, "ib_x": 0.0,
+                   "ib_b": 0.0}
+    else:
+        rb = variator.ball_bearing.coefficients(nu)
+        ib = variator.sun_bearing.coefficients(nu)
+        bearing = {"roller_bearing_kind": 1, "rb_c0": rb[0], "rb_x": rb[1], "rb_b": rb[2], "rb_c1": rb[3],
+                   "ib_c0": ib[0], "ib_x": ib[1], "ib_b": ib[2]}
+    j = variator.inertias_kg_m2()
+    return {"n_rollers": variator.n_rollers, "out_sign": math.copysign(1.0, w_roller * c0[-1].roller_arm_m /
+                                                                       c0[-1].body_radius_m),
+            **bearing, "j_input_geometry": j["input"], "j_roller_geometry": j["roller"],
+            "j_idler_geometry": j["idler"], "j_output_geometry": j["output"], "clamp_mode": int(p.clamping_mode),
+            "normal_force_N": p.normal_force_N, "normal_force_min_N": p.normal_force_min_N,
+            "normal_force_max_N": p.normal_force_max_N}
+
+
+def kernel_parameters(variator: Variator, p: DynamicParameters) -> dict[str, float]:
+    """The kernel's settable parameters (cvt_kernel.h, CVT_PARAMETERS) of ``p``, the inertias resolved (None: the
+    geometry's)."""
+    j = variator.inertias_kg_m2()
+    out = {f.name: getattr(p, f.name) for f in dataclasses.fields(p)}
+    for body, name in (("input", "input_disc_inertia_kg_m2"), ("roller", "roller_inertia_kg_m2"),
+                       ("idler", "idler_inertia_kg_m2"), ("output", "output_disc_inertia_kg_m2")):
+        out[name] = j[body] if out[name] is None else out[name]
+    for name in ("clamping_mode", "normal_force_N", "normal_force_min_N", "normal_force_max_N"):
+        del out[name]  # structural: design scalars
+    return out | {"inertias_from_geometry": 0.0}
 
 
 class DynamicCVT:
@@ -169,142 +241,122 @@ class DynamicCVT:
     --------
     >>> cvt = DynamicCVT(make_variator("planetary"))                                # doctest: +SKIP
     >>> cvt.reset(input_speed_rad_s=209.4, ideal_ratio=1.0)                          # doctest: +SKIP
-    >>> cvt.inputs[:] = (20.0, 209.4, 1.0, 0.0)  # torque, load speed, ratio command, normal force
-    >>> cvt.advance(0.01); cvt.output("efficiency")                                  # doctest: +SKIP
+    >>> cvt.step(0.01, {"input_torque_Nm": 20.0, "load_speed_rad_s": 209.4})["efficiency"]   # doctest: +SKIP
     """
 
     def __init__(self, variator: Variator, parameters: DynamicParameters = DynamicParameters(),
                  grid: TableGrid = DEFAULT_GRID, table_dirs=(), table_workers=None):
         if not isinstance(variator, Variator):
             raise TypeError(f"variator must be a Variator, not {type(variator).__name__}")
-        p = parameters
-        if p.normal_force_N is None:
-            p = replace(p, normal_force_N=default_normal_force_N(variator))
+        p = resolve_parameters(variator, parameters)
         self.variator, self.parameters = variator, p
-        lib = load_kernel()
-        self._lib = lib
-        n_state, n_input, n_output = lib.sizes
-        if n_output != len(OUTPUTS):
-            raise RuntimeError(f"kernel has {n_output} outputs, the Python side names {len(OUTPUTS)}")
-        if p.clamping == "constant":
-            forces = [p.normal_force_N]
-        else:
-            forces = np.geomspace(p.normal_force_min_N, p.normal_force_max_N, grid.load_nodes)
-        self.tables = variator_tables(variator, forces, grid, workers=table_workers, search_dirs=table_dirs)
-        self._model = self._c_model()
-        self.state = np.zeros(n_state)
-        self.inputs = np.zeros(n_input)
-        self.out = np.zeros(n_output)
+        self._lib = load_kernel({"input": INPUT_NAMES, "output": OUTPUT_NAMES, "grid": GRID_NAMES})
+        layout = self._lib.layout
+        self.tables, data, _ = variator_tables(variator, p.table_forces_N, grid, workers=table_workers,
+                                               search_dirs=table_dirs)
+        self._buffers = (_aligned(data), _array(design_scalars(variator, p), layout["design"], "design scalar"),
+                         _array(kernel_parameters(variator, p), layout["parameter"], "kernel parameter"))
+        self._model = ctypes.create_string_buffer(self._lib.lib.cvt_model_size())
         self._msg = ctypes.create_string_buffer(256)
+        tables, d, k = self._buffers
+        rc = self._lib.lib.cvt_model_init(self._model, tables.ctypes.data, tables.size, d.ctypes.data_as(_DP),
+                                          k.ctypes.data_as(_DP), self._msg, 256)
+        if rc != 0:
+            raise ValueError(f"the dynamics kernel refused the model: {self.message}")
+        self.state = np.zeros(len(layout["state"]))
+        self.inputs = np.array([v.start for v in INPUTS])
+        self.out = np.zeros(len(OUTPUT_NAMES))
         self._ptrs = tuple(a.ctypes.data_as(_DP) for a in (self.state, self.inputs, self.out))
         self.reset()
 
-    def _c_model(self):
-        v, p, t = self.variator, self.parameters, self.tables
-        inertia = v.inertias_kg_m2()
-        j = {"input": p.input_disc_inertia_kg_m2, "roller": p.roller_inertia_kg_m2, "idler": p.idler_inertia_kg_m2,
-             "output": p.output_disc_inertia_kg_m2}
-        j = {k: inertia[k] if val is None else val for k, val in j.items()}
-        m = CModel()
-        self._keep = []  # the arrays the C struct points into
-        m.ncontacts = len(t.contacts)
-        for i, c in enumerate(t.contacts):
-            cc = m.contact[i]
-            cc.body = {"input": 0, "output": 1, "idler": 2}[c.body]
-            cc.load_share = c.load_share
-            cc.nk, cc.nl = len(c.tilts), len(c.log_loads)
-            cc.nr, cc.nw = c.table.shape[3], c.table.shape[4]
-            lr = t.grid.log_rho
-            cc.lr0, cc.dlr = lr[0], lr[1] - lr[0]
-            cc.dbeta = (math.pi / 4) / t.grid.beta_intervals
-            for field in ("tilts", "log_loads", "scalars", "newtonian", "table", "geometry"):
-                arr = np.ascontiguousarray(getattr(c, field), dtype=float)
-                self._keep.append(arr)
-                setattr(cc, field, arr.ctypes.data_as(_DP))
-        m.ng = len(t.geometry_tilts)
-        m.g0, m.dg = t.geometry_tilts[0], t.geometry_tilts[1] - t.geometry_tilts[0]
-        for field in ("ideal_ratio", "clamping_factor"):
-            arr = np.ascontiguousarray(getattr(t, field), dtype=float)
-            self._keep.append(arr)
-            setattr(m, field, arr.ctypes.data_as(_DP))
-        m.film_exponent, m.film_min = t.film_exponent, p.min_film_thickness_m
-        m.n_rollers = v.n_rollers
-        m.j_in = j["input"] + p.lumped_input_inertia_kg_m2
-        m.j_roller, m.j_idler, m.j_out = j["roller"], j["idler"], j["output"]
-        m.shaft_k, m.shaft_d = p.shaft_stiffness_Nm_per_rad, p.shaft_damping_Nms_per_rad
-        c0 = v.contacts(0.0) if v.tilt_range_rad[0] <= 0.0 <= v.tilt_range_rad[1] else v.contacts(v.tilt_range_rad[0])
-        w_roller = c0[0].body_radius_m / c0[0].roller_arm_m
-        m.out_sign = math.copysign(1.0, w_roller * c0[-1].roller_arm_m / c0[-1].body_radius_m)
-        nu = v.fluid.kinematic_viscosity_mm2_s
-        if hasattr(v, "thrust_bearing"):
-            m.roller_bearing_kind = 0
-            m.rb_c0, m.rb_x = v.thrust_bearing.coefficient, v.thrust_bearing.exponent
-        else:
-            m.roller_bearing_kind = 1
-            m.rb_c0, m.rb_x, m.rb_b, m.rb_c1 = v.ball_bearing.coefficients(nu)
-            m.ib_c0, m.ib_x, m.ib_b, _ = v.sun_bearing.coefficients(nu)
-        m.w_eps = p.bearing_smoothing_speed_rad_s
-        m.clamp_mode = CLAMPING_MODES.index(p.clamping)
-        m.fn_const, m.fn_preload, m.fn_gain = p.normal_force_N, p.cam_preload_N, p.cam_gain_N_per_Nm
-        m.fn_min, m.fn_max = p.normal_force_min_N, p.normal_force_max_N
-        m.act_tau, m.act_rate = p.actuator_time_constant_s, p.actuator_rate_limit_rad_s
-        m.max_creep, m.max_step = p.max_creep, p.max_internal_step_s
-        return m
-
     @property
-    def inertias_kg_m2(self):
+    def inertias_kg_m2(self) -> dict[str, float]:
         """The inertias in use: input (with the lumped one), roller (one), idler, output [kg m^2]."""
-        m = self._model
-        return {"input": m.j_in, "roller": m.j_roller, "idler": m.j_idler, "output": m.j_out}
+        p, j = self.parameters, self.variator.inertias_kg_m2()
+        value = {"input": p.input_disc_inertia_kg_m2, "roller": p.roller_inertia_kg_m2,
+                 "idler": p.idler_inertia_kg_m2, "output": p.output_disc_inertia_kg_m2}
+        out = {k: j[k] if v is None else v for k, v in value.items()}
+        out["input"] += p.lumped_input_inertia_kg_m2
+        return out
 
-    def reset(self, input_speed_rad_s=0.0, ideal_ratio=1.0):
-        """Rolling without creep at the input speed and the ideal ratio; energies zero; outputs updated."""
-        check_range("input_speed_rad_s", input_speed_rad_s)
-        tilt = self.variator.tilt_angle(ideal_ratio)
-        self._lib.cvt_initial_state(self._model, self.state.ctypes.data_as(_DP), float(input_speed_rad_s), tilt)
+    def reset(self, input_speed_rad_s: float = 0.0, ideal_ratio: float = 1.0) -> None:
+        """Rolling without creep at the input speed and the ideal ratio (saturated to the range); energies zero;
+        outputs updated."""
+        check_range("input_speed_rad_s", input_speed_rad_s, -1e4, 1e4)
+        check_range("ideal_ratio", ideal_ratio, 0.0, 1e3)
+        self._lib.lib.cvt_initial_state(self._model, self._ptrs[0], float(input_speed_rad_s), float(ideal_ratio))
         self.inputs[:] = (0.0, float(input_speed_rad_s) * ideal_ratio, ideal_ratio, self.parameters.normal_force_N)
-        self.advance(0.0)
+        if self.advance(0.0) != 0:
+            raise DynamicsError(self.message)
 
-    def advance(self, dt):
-        """Advance by dt seconds with the present ``inputs`` (torque, load speed, ratio command, normal force).
+    def advance(self, dt: float) -> int:
+        """Advance by dt seconds with the present ``inputs`` array (in the order of :data:`INPUTS`).
 
         Returns 0, or the kernel's error code; on an error the state is unchanged and ``message`` says why.
         """
         state, inputs, out = self._ptrs
-        return self._lib.cvt_step(self._model, state, inputs, dt, out, self._msg, 256)
+        return self._lib.lib.cvt_step(self._model, state, inputs, dt, out, self._msg, 256)
 
     @property
-    def message(self):
+    def message(self) -> str:
         """The kernel's last error message."""
         return self._msg.value.decode(errors="replace")
 
-    def step(self, dt, input_torque_Nm, load_speed_rad_s, ratio_command, normal_force_N=None):
-        """Set the inputs and advance; raises DynamicsError (state unchanged) on a failure."""
-        self.inputs[:] = (input_torque_Nm, load_speed_rad_s, ratio_command,
-                          self.parameters.normal_force_N if normal_force_N is None else normal_force_N)
+    def start(self, inputs: Mapping[str, float]) -> dict[str, float]:
+        """Set the named inputs without advancing (as a host does in initialization mode); returns the outputs."""
+        return self.step(0.0, inputs)
+
+    def step(self, dt: float, inputs: Mapping[str, float]) -> dict[str, float]:
+        """Set the named inputs (the others keep their values), advance by ``dt`` seconds and return the outputs.
+
+        Raises ValueError for an unknown input or a value outside its range, DynamicsError (state unchanged) when
+        the kernel cannot advance.
+        """
+        for name, value in inputs.items():
+            if name not in _INPUT_INDEX:
+                raise ValueError(f"unknown input {name!r}; inputs are {', '.join(INPUT_NAMES)}")
+            self.inputs[_INPUT_INDEX[name]] = INPUTS[_INPUT_INDEX[name]].check(value)
         if self.advance(dt) != 0:
             raise DynamicsError(self.message)
+        return self.outputs
 
-    def output(self, name):
-        """One output by name (see OUTPUTS)."""
+    def output(self, name: str) -> float:
+        """One output by name (see :data:`OUTPUTS`)."""
         return float(self.out[_INDEX[name]])
 
     @property
-    def outputs(self):
-        """All outputs as a dict."""
-        return {name: float(self.out[k]) for k, (name, _, _) in enumerate(OUTPUTS)}
+    def outputs(self) -> dict[str, float]:
+        """All outputs by name."""
+        return dict(zip(OUTPUT_NAMES, self.out.tolist()))
 
-    def get_state(self):
+    def get_state(self) -> bytes:
         """The complete internal state (bytes): kernel state, inputs and outputs."""
         return np.concatenate([self.state, self.inputs, self.out]).tobytes()
 
-    def set_state(self, blob):
-        """Restore a state from :meth:`get_state`."""
+    def set_state(self, blob: bytes) -> None:
+        """Restore a state from :meth:`get_state`; raises ValueError when it does not fit this model."""
+        n = len(self.state) + len(self.inputs) + len(self.out)
+        if len(blob) != 8 * n:
+            raise ValueError(f"state of {len(blob)} bytes does not fit this model ({8 * n} bytes)")
         data = np.frombuffer(blob, dtype=float)
+        if not np.all(np.isfinite(data)):
+            raise ValueError("state holds non-finite values")
         n1, n2 = len(self.state), len(self.state) + len(self.inputs)
-        if len(data) != n2 + len(self.out):
-            raise ValueError(f"state of {len(data)} values does not fit this model ({n2 + len(self.out)})")
         self.state[:] = data[:n1]
         self.inputs[:] = data[n1:n2]
         self.out[:] = data[n2:]
 
+
+_INPUT_INDEX = {name: k for k, name in enumerate(INPUT_NAMES)}
+
+
+def _aligned(data: bytes) -> np.ndarray:
+    """``data`` in an 8-byte aligned buffer (numpy allocations are)."""
+    return np.frombuffer(data, dtype=np.uint8).copy()
+
+
+def _array(values: dict, names, what) -> np.ndarray:
+    """``values`` in the kernel's order ``names``; raises RuntimeError when the two sets of names differ."""
+    if set(values) != set(names):
+        raise RuntimeError(f"{what}s written {sorted(set(values) ^ set(names))} differ from the kernel's layout")
+    return np.array([float(values[n]) for n in names])

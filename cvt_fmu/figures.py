@@ -8,7 +8,7 @@ import csv
 import json
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -63,10 +63,7 @@ class Figure:
 
     def save(self, out_dir):
         """Write NAME.png, NAME.csv (panel, series, x, y) and NAME.json; return the PNG path."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure as MplFigure  # the object API: the host's backend is left alone
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -77,8 +74,8 @@ class Figure:
                 for s in p.series:
                     w.writerows([k, s.label, f"{x:.10g}", f"{y:.10g}"] for x, y in zip(s.x, s.y))
         (out / f"{self.name}.json").write_text(json.dumps({"title": self.title, "setup": self.setup}, indent=2, default=str))
-        fig, axs = plt.subplots(1, len(self.panels), figsize=(5.2 * len(self.panels), 4.2), squeeze=False,
-                                constrained_layout=True)
+        fig = MplFigure(figsize=(5.2 * len(self.panels), 4.2), layout="constrained")
+        axs = fig.subplots(1, len(self.panels), squeeze=False)
         for ax, p in zip(axs[0], self.panels):
             for s in p.series:
                 ax.plot(s.x, s.y, label=s.label)
@@ -91,7 +88,6 @@ class Figure:
         fig.suptitle(self.title, fontsize=11)
         path = out / f"{self.name}.png"
         fig.savefig(path, dpi=110)
-        plt.close(fig)
         return path
 
 
@@ -106,7 +102,7 @@ def _fractions(n, start=0.01):
     return np.concatenate([low, mid, top])
 
 
-@lru_cache(maxsize=None)
+@cache
 def carbone_sweep(variator_name, ideal_ratio=1.0, load_parameter=24.0, n=40):
     """Operating points of a toroidal variator over t_in up to 99.5 % of its traction capacity (2000 rpm)."""
     v = _TOROIDAL[variator_name]()
@@ -116,7 +112,7 @@ def carbone_sweep(variator_name, ideal_ratio=1.0, load_parameter=24.0, n=40):
     return tuple(op for op in torque_sweep(v, INPUT_SPEED_RAD_S, fn, torques, ideal_ratio=ideal_ratio) if op is not None)
 
 
-@lru_cache(maxsize=None)
+@cache
 def planetary_sweep(ideal_ratio, n=40):
     """Operating points of the planetary CVT (Table 1, F_N0 = 1.5 kN, 2000 rpm) over 0.01-12 kW input power."""
     v = PlanetaryVariator()

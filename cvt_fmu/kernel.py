@@ -1,93 +1,93 @@
-"""The compiled dynamics kernel (cvt_fmu/_kernel/dynamics.c): build, load and the ctypes mirror of its structs.
+"""The compiled dynamics kernel (cvt_fmu/_kernel): load it and check its declared layout.
 
-The kernel is compiled once with the system C compiler ($CC, default ``cc``) into the table cache directory,
-keyed by a hash of its source; an FMU carries a prebuilt copy next to the source and uses that.
+The library is built with the wheel (``setup.py``) and reports the hash of the sources it was built from; a
+library that does not match the present sources (a checkout whose C code was edited) is rebuilt into the cache
+with the system C compiler. Its interface (cvt_kernel.h) declares the names and order of the inputs, outputs,
+state, parameters and design scalars once; :func:`load_kernel` checks them against the Python declarations it is
+given, so that a reordered or renamed field cannot pass silently.
 """
 
+from __future__ import annotations
+
 import ctypes
-import hashlib
-import os
-import subprocess
-import sys
 from pathlib import Path
 
-from .tables import cache_dir
+from . import csources
+from .cache import cache_dir
 
-__all__ = ["load_kernel", "CContact", "CModel", "build_kernel", "KERNEL_SOURCE", "PREBUILT"]
+__all__ = ["load_kernel", "LAYOUT_KINDS", "KernelLibrary"]
 
-KERNEL_SOURCE = Path(__file__).parent / "_kernel" / "dynamics.c"
-PREBUILT = Path(__file__).parent / "_kernel" / ("cvtdyn.dll" if sys.platform == "win32" else "libcvtdyn.so")
+LAYOUT_KINDS = ("input", "output", "state", "parameter", "design", "grid")
 _P = ctypes.POINTER(ctypes.c_double)
-_D = ctypes.c_double
-_I = ctypes.c_int
+_D, _I, _S, _V = ctypes.c_double, ctypes.c_int, ctypes.c_size_t, ctypes.c_void_p
 
 
-class CContact(ctypes.Structure):
-    """Mirror of ``Contact`` in dynamics.c."""
+class KernelLibrary:
+    """The loaded kernel: its ctypes functions and its layout (``layout[kind]`` = names in order)."""
 
-    _fields_ = [("body", _I), ("load_share", _D), ("nk", _I), ("nl", _I), ("nr", _I), ("nw", _I), ("tilts", _P),
-                ("log_loads", _P), ("lr0", _D), ("dlr", _D), ("dbeta", _D), ("scalars", _P), ("newtonian", _P),
-                ("table", _P), ("geometry", _P)]
+    def __init__(self, path: Path):
+        lib = ctypes.CDLL(str(path))
+        lib.cvt_build_hash.restype = ctypes.c_char_p
+        lib.cvt_layout.argtypes = [_I, _I]
+        lib.cvt_layout.restype = ctypes.c_char_p
+        lib.cvt_model_size.restype = _S
+        lib.cvt_model_init.argtypes = [_V, _V, _S, _P, _P, ctypes.c_char_p, _I]
+        lib.cvt_model_init.restype = _I
+        lib.cvt_initial_state.argtypes = [_V, _P, _D, _D]
+        lib.cvt_initial_state.restype = None
+        lib.cvt_step.argtypes = [_V, _P, _P, _D, _P, ctypes.c_char_p, _I]
+        lib.cvt_step.restype = _I
+        lib.cvt_contact_traction.argtypes = [_V, _I, _D, _D, _D, _D, _D, _P]
+        lib.cvt_contact_traction.restype = None
+        lib.cvt_tilt_for_ratio.argtypes = [_V, _D]
+        lib.cvt_tilt_for_ratio.restype = _D
+        self.lib, self.path = lib, path
+        self.build_hash = lib.cvt_build_hash().decode()
+        self.layout = {}
+        for kind_index, kind in enumerate(LAYOUT_KINDS):
+            names, i = [], 0
+            while (name := lib.cvt_layout(kind_index, i)) is not None:
+                names.append(name.decode())
+                i += 1
+            self.layout[kind] = tuple(names)
+
+    def check(self, kind: str, names) -> None:
+        """Raise RuntimeError unless the kernel's ``kind`` layout is exactly ``names`` (same order)."""
+        ours, theirs = tuple(names), self.layout[kind]
+        if ours != theirs:
+            diff = next((i for i, (a, b) in enumerate(zip(ours, theirs)) if a != b), min(len(ours), len(theirs)))
+            raise RuntimeError(f"the dynamics kernel at {self.path} does not match its Python declaration: {kind} "
+                               f"{diff} is {theirs[diff] if diff < len(theirs) else 'missing'!s} in C and "
+                               f"{ours[diff] if diff < len(ours) else 'missing'!s} in Python "
+                               f"({len(theirs)} and {len(ours)} {kind}s)")
 
 
-class CModel(ctypes.Structure):
-    """Mirror of ``Model`` in dynamics.c."""
-
-    _fields_ = [("ncontacts", _I), ("contact", CContact * 3), ("ng", _I), ("g0", _D), ("dg", _D), ("ideal_ratio", _P),
-                ("clamping_factor", _P), ("film_exponent", _D), ("film_min", _D), ("n_rollers", _D), ("j_in", _D),
-                ("j_roller", _D), ("j_idler", _D), ("j_out", _D), ("shaft_k", _D), ("shaft_d", _D), ("out_sign", _D),
-                ("roller_bearing_kind", _I), ("rb_c0", _D), ("rb_x", _D), ("rb_b", _D), ("rb_c1", _D), ("ib_c0", _D),
-                ("ib_x", _D), ("ib_b", _D), ("w_eps", _D), ("clamp_mode", _I), ("fn_const", _D), ("fn_preload", _D),
-                ("fn_gain", _D), ("fn_min", _D), ("fn_max", _D), ("act_tau", _D), ("act_rate", _D), ("max_creep", _D),
-                ("max_step", _D)]
+_LOADED: dict[tuple, KernelLibrary] = {}
 
 
-def build_kernel(target):
-    """Compile dynamics.c into the shared library ``target``; raise RuntimeError with the compiler's message."""
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f"{target.name}.{os.getpid()}.tmp")
-    cc = os.environ.get("CC", "cc")
-    cmd = [cc, "-O2", "-shared", "-fPIC", "-o", str(tmp), str(KERNEL_SOURCE), "-lm"]
-    try:
-        r = subprocess.run(cmd, capture_output=True, text=True)
-    except FileNotFoundError:
-        raise RuntimeError(f"the dynamics kernel needs a C compiler: '{cc}' was not found (set $CC)") from None
-    if r.returncode != 0:
-        raise RuntimeError(f"compiling the dynamics kernel failed ({' '.join(cmd)}):\n{r.stderr}")
-    os.replace(tmp, target)
-    return target
-
-
-_LIB = None
-
-
-def load_kernel():
-    """The loaded kernel library (compiled on first use unless a prebuilt copy sits next to the source)."""
-    global _LIB
-    if _LIB is not None:
-        return _LIB
-    if PREBUILT.exists():
-        path = PREBUILT
-    else:
-        digest = hashlib.sha256(KERNEL_SOURCE.read_bytes() + sys.platform.encode()).hexdigest()[:16]
-        path = cache_dir() / f"kernel-{digest}{PREBUILT.suffix}"
-        if not path.exists():
-            build_kernel(path)
-    lib = ctypes.CDLL(str(path))
-    lib.cvt_sizes.argtypes = [ctypes.POINTER(_I)] * 3
-    lib.cvt_sizes.restype = _I
-    lib.cvt_step.argtypes = [ctypes.POINTER(CModel), _P, _P, _D, _P, ctypes.c_char_p, _I]
-    lib.cvt_step.restype = _I
-    lib.cvt_initial_state.argtypes = [ctypes.POINTER(CModel), _P, _D, _D]
-    lib.cvt_initial_state.restype = None
-    lib.cvt_contact_traction.argtypes = [ctypes.POINTER(CModel), _I, _D, _D, _D, _D, _D, _P]
-    lib.cvt_contact_traction.restype = None
-    sizes = [_I(), _I(), _I()]
-    model_size = lib.cvt_sizes(*sizes)
-    if model_size != ctypes.sizeof(CModel):
-        raise RuntimeError(f"dynamics kernel at {path} does not match its Python interface "
-                           f"(Model is {model_size} bytes, expected {ctypes.sizeof(CModel)})")
-    lib.sizes = tuple(s.value for s in sizes)
-    _LIB = lib
+def load_kernel(expected: dict | None = None) -> KernelLibrary:
+    """The kernel library, built from the present sources, with its layout checked against ``expected``
+    (kind -> names, for the kinds the caller declares)."""
+    want = csources.digest("kernel")
+    packaged = csources.ROOT / csources.library_file(csources.BINARIES["kernel"]["library"])
+    key = (want, tuple(sorted((k, tuple(v)) for k, v in (expected or {}).items())))
+    if key in _LOADED:
+        return _LOADED[key]
+    lib = None
+    if packaged.exists():
+        lib = KernelLibrary(packaged)
+        if lib.build_hash != want:
+            lib = None
+    if lib is None:
+        cached = cache_dir() / f"kernel-{want}" / Path(packaged).name
+        if not cached.exists():
+            if csources.find_compiler() is None:
+                raise RuntimeError(f"the dynamics kernel library {packaged} is missing or was built from other sources, "
+                                   "and no C compiler was found to rebuild it: reinstall cvt-fmu (pip install .) or "
+                                   "set $CC")
+            csources.compile_binary("kernel", cached)
+        lib = KernelLibrary(cached)
+    for kind, names in (expected or {}).items():
+        lib.check(kind, names)
+    _LOADED[key] = lib
     return lib

@@ -87,13 +87,11 @@ class EfficiencyMap:
 
     def plot(self, path, quantity="efficiency", force_index=0):
         """Contour plots of a quantity over ratio x torque, one panel per input speed; saved as PNG."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure  # the object API: the host's backend is left alone
 
         n = len(self.input_speed_rad_s)
-        fig, axs = plt.subplots(1, n, figsize=(4.5 * n, 4), squeeze=False, constrained_layout=True)
+        fig = Figure(figsize=(4.5 * n, 4), layout="constrained")
+        axs = fig.subplots(1, n, squeeze=False)
         z_all = self.values[quantity][force_index]
         finite = z_all[np.isfinite(z_all)]
         # the interesting range of a map is its upper part (losses are large only at light load)
@@ -107,7 +105,6 @@ class EfficiencyMap:
             ax.set_ylabel("ideal speed ratio [-]")
         fig.colorbar(cs, ax=axs[0, -1], label=quantity)
         fig.savefig(path, dpi=120)
-        plt.close(fig)
 
 
 def _row(args):

@@ -5,7 +5,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import check_positive, check_range
+from ._checks import check_range
+from .schema import check_fields, field
 
 __all__ = ["TractionFluid", "Solid"]
 
@@ -14,49 +15,42 @@ __all__ = ["TractionFluid", "Solid"]
 class TractionFluid:
     """Traction fluid with Roelands viscosity and Bair-Winer limiting shear stress.
 
-    Defaults are the fluid of Carbone et al. (2004), Table 2, at 99 degC.
+    Defaults are the fluid of Carbone et al. (2004), Table 2, at 99 degC; every field is declared with its unit,
+    description and allowed range (:mod:`cvt_fmu.schema`).
 
-    Parameters
-    ----------
-    viscosity_Pa_s : float
-        Absolute viscosity at atmospheric pressure, eta0 [Pa s].
-    pressure_viscosity_index : float
-        Roelands viscosity-pressure index Z1 [-].
-    pole_pressure_Pa : float
-        Roelands pole pressure c_p [Pa].
-    pole_viscosity_Pa_s : float
-        Roelands pole viscosity eta_inf [Pa s].
-    limiting_shear_stress_Pa : float
-        Limiting shear stress at atmospheric pressure tau_L0 [Pa].
-    limiting_shear_slope : float
-        Pressure slope of the limiting shear stress alpha [-] (tau_L = tau_L0 + alpha p, eq 44).
-    density_kg_m3 : float
-        Density [kg/m^3]; not in the paper, used only for the kinematic viscosity of the
-        bearing-loss model (planetary paper eq 18). 870 kg/m^3 is typical of a traction fluid near 100 degC.
-    temperature_C : float
-        Temperature the properties refer to [degC] (informational; the model is isothermal).
+    Notes
+    -----
+    The density is not in the paper; it is used only for the kinematic viscosity of the bearing-loss model
+    (planetary paper eq 18); 870 kg/m^3 is typical of a traction fluid near 100 degC. The temperature is
+    informational: the model is isothermal, the properties are those at this temperature.
     """
 
-    viscosity_Pa_s: float = 3.25e-3
-    pressure_viscosity_index: float = 0.85
-    pole_pressure_Pa: float = 1.96e8
-    pole_viscosity_Pa_s: float = 6.31e-5
-    limiting_shear_stress_Pa: float = 0.02e9
-    limiting_shear_slope: float = 0.085
-    density_kg_m3: float = 870.0
-    temperature_C: float = 99.0
+    viscosity_Pa_s: float = field(3.25e-3, unit="Pa.s", min=0.0, max=10.0, min_open=True,
+                                  description="Absolute viscosity at atmospheric pressure eta0 (Carbone Table 2)")
+    pressure_viscosity_index: float = field(0.85, min=0.0, max=2.0, min_open=True,
+                                            description="Roelands viscosity-pressure index Z1 (Carbone eq 39)")
+    pole_pressure_Pa: float = field(1.96e8, unit="Pa", min=0.0, max=1e10, min_open=True,
+                                    description="Roelands pole pressure c_p (Carbone eq 39)")
+    pole_viscosity_Pa_s: float = field(6.31e-5, unit="Pa.s", min=0.0, max=10.0, min_open=True,
+                                       description="Roelands pole viscosity eta_inf, below eta0 (Carbone eq 39)")
+    limiting_shear_stress_Pa: float = field(0.02e9, unit="Pa", min=0.0, max=1e9,
+                                            description="Limiting shear stress at atmospheric pressure tau_L0 "
+                                                        "(Carbone eq 44)")
+    limiting_shear_slope: float = field(0.085, min=0.0, max=1.0,
+                                        description="Pressure slope alpha of the limiting shear stress, "
+                                                    "tau_L = tau_L0 + alpha p (Carbone eq 44)")
+    density_kg_m3: float = field(870.0, unit="kg/m3", min=0.0, max=3000.0, min_open=True,
+                                 description="Fluid density, for the kinematic viscosity of the bearing losses")
+    temperature_C: float = field(99.0, unit="degC", min=-273.15, max=500.0, min_open=True,
+                                 description="Temperature the fluid properties refer to (informational: the model "
+                                             "is isothermal)")
 
     def __post_init__(self):
-        check_positive("viscosity_Pa_s", self.viscosity_Pa_s)
-        check_positive("pressure_viscosity_index", self.pressure_viscosity_index)
-        check_positive("pole_pressure_Pa", self.pole_pressure_Pa)
-        check_range("pole_viscosity_Pa_s", self.pole_viscosity_Pa_s, 0.0, self.viscosity_Pa_s, lo_open=True, hi_open=True)
-        check_range("limiting_shear_stress_Pa", self.limiting_shear_stress_Pa, 0.0, math.inf)
-        check_range("limiting_shear_slope", self.limiting_shear_slope, 0.0, 1.0)
+        check_fields(self)
+        check_range("pole_viscosity_Pa_s", self.pole_viscosity_Pa_s, 0.0, self.viscosity_Pa_s, lo_open=True,
+                    hi_open=True)
         if self.limiting_shear_stress_Pa == 0.0 and self.limiting_shear_slope == 0.0:
             raise ValueError("limiting_shear_stress_Pa and limiting_shear_slope are both 0: the fluid could transmit no traction")
-        check_positive("density_kg_m3", self.density_kg_m3)
-        check_range("temperature_C", self.temperature_C, -273.15, math.inf, lo_open=True)
 
     @property
     def log_viscosity_ratio(self):
@@ -69,7 +63,8 @@ class TractionFluid:
         ln(eta/eta0) = ln(eta0/eta_inf) [(1 + p/c_p)^Z1 - 1]. Accepts arrays; p >= 0.
         """
         p = np.asarray(pressure_Pa, dtype=float)
-        return self.viscosity_Pa_s * np.exp(self.log_viscosity_ratio * ((1.0 + p / self.pole_pressure_Pa) ** self.pressure_viscosity_index - 1.0))
+        z1 = self.pressure_viscosity_index
+        return self.viscosity_Pa_s * np.exp(self.log_viscosity_ratio * ((1.0 + p / self.pole_pressure_Pa) ** z1 - 1.0))
 
     def limiting_shear_stress(self, pressure_Pa):
         """Limiting shear stress tau_L(p) = tau_L0 + alpha p [Pa] (Carbone 2004 eq 44)."""
@@ -93,14 +88,7 @@ class TractionFluid:
 class Solid:
     """Isotropic elastic solid of the rollers and discs (both bodies of a contact are the same material).
 
-    Parameters
-    ----------
-    elastic_modulus_Pa : float
-        Young's modulus E [Pa]. Default: bearing steel, 210 GPa.
-    poisson_ratio : float
-        Poisson's ratio nu [-]. Default 0.3.
-    density_kg_m3 : float
-        Density [kg/m^3], for inertias. Default 7850.
+    Defaults: bearing steel. Every field is declared with its unit, description and allowed range.
 
     Notes
     -----
@@ -109,14 +97,15 @@ class Solid:
     omega~1 = eta0 omega1 / E' = 2.95e-12 at 2000 rpm (section 5), which fixes E'.
     """
 
-    elastic_modulus_Pa: float = 210e9
-    poisson_ratio: float = 0.3
-    density_kg_m3: float = 7850.0
+    elastic_modulus_Pa: float = field(210e9, unit="Pa", min=1e8, max=1e12,
+                                      description="Young's modulus E of rollers and discs (bearing steel 210 GPa)")
+    poisson_ratio: float = field(0.3, min=-1.0, max=0.5, min_open=True, max_open=True,
+                                 description="Poisson's ratio nu of rollers and discs")
+    density_kg_m3: float = field(7850.0, unit="kg/m3", min=0.0, max=25000.0, min_open=True,
+                                 description="Density of rollers and discs, for the inertias from the geometry")
 
     def __post_init__(self):
-        check_positive("elastic_modulus_Pa", self.elastic_modulus_Pa)
-        check_range("poisson_ratio", self.poisson_ratio, -1.0, 0.5, lo_open=True, hi_open=True)
-        check_positive("density_kg_m3", self.density_kg_m3)
+        check_fields(self)
 
     @property
     def reduced_modulus_Pa(self):

@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ._checks import check_positive, check_range
+from ._checks import check_range
 from .ehl import central_film_thickness
 from .hertz import hertz_contact
 from .traction import DEFAULT_QUADRATURE, Quadrature, contact_traction, limiting_traction
@@ -185,8 +185,26 @@ class OperatingPoint:
             out[key] = {c.name: getattr(c, key) for c in self.contacts}
         out["power_loss_W"] = {"slip": self.power_loss.slip, "spin": self.power_loss.spin,
                                "bearing": self.power_loss.bearing, "total": self.power_loss.total}
-        out["contacts"] = [asdict(c) for c in self.contacts]
-        return out
+        out["contacts"] = [{k: _json(v) for k, v in asdict(c).items()} for c in self.contacts]
+        return {k: _json(v) for k, v in out.items()}
+
+
+def _json(value):
+    """A value for JSON: an infinite one (the safety factor of an unloaded contact) becomes None."""
+    if isinstance(value, dict):
+        return {k: _json(v) for k, v in value.items()}
+    return None if isinstance(value, float) and not math.isfinite(value) else value
+
+
+def _credible(op: "OperatingPoint") -> "OperatingPoint":
+    """The operating point, or ValueError when a number in it is NaN (a design beyond what the model covers)."""
+    bad = [k for k, v in asdict(op).items() if isinstance(v, float) and math.isnan(v)]
+    bad += [f"{c.name}.{k}" for c in op.contacts for k, v in asdict(c).items() if isinstance(v, float) and math.isnan(v)]
+    if bad:
+        raise ValueError(f"the operating point is not credible: {', '.join(bad)} not a number (normal force "
+                         f"{op.normal_force_N:g} N, input speed {op.input_speed_rad_s:g} rad/s); the design or the "
+                         "load lies beyond what the EHL model covers")
+    return op
 
 
 class _Stage:
@@ -297,8 +315,8 @@ def _check_inputs(variator, input_speed_rad_s, normal_force_N, ideal_ratio, tilt
                   output_torque_Nm, max_creep):
     if not isinstance(variator, Variator):
         raise TypeError(f"variator must be a Variator, not {type(variator).__name__}")
-    check_positive("input_speed_rad_s", input_speed_rad_s)
-    check_positive("normal_force_N", normal_force_N)
+    check_range("input_speed_rad_s", input_speed_rad_s, 0.0, 1e4, lo_open=True)
+    check_range("normal_force_N", normal_force_N, 0.0, 1e6, lo_open=True)
     check_range("max_creep", max_creep, 0.0, 0.5, lo_open=True)
     if (ideal_ratio is None) == (tilt_angle_rad is None):
         raise ValueError("give exactly one of ideal_ratio and tilt_angle_rad")
@@ -309,7 +327,7 @@ def _check_inputs(variator, input_speed_rad_s, normal_force_N, ideal_ratio, tilt
     else:
         tilt = variator.check_tilt(tilt_angle_rad)
     torque = input_torque_Nm if input_torque_Nm is not None else output_torque_Nm
-    check_range("input_torque_Nm" if input_torque_Nm is not None else "output_torque_Nm", torque)
+    check_range("input_torque_Nm" if input_torque_Nm is not None else "output_torque_Nm", torque, -1e5, 1e5)
     return tilt
 
 
@@ -353,12 +371,12 @@ def steady_state(variator, input_speed_rad_s, normal_force_N, *, ideal_ratio=Non
     chain = _Chain(variator, tilt, float(input_speed_rad_s), float(normal_force_N), max_creep, quadrature)
     if input_torque_Nm is not None:
         try:
-            return chain.solve(float(input_torque_Nm))
+            return _credible(chain.solve(float(input_torque_Nm)))
         except TractionLimitError as err:
             cap = _capacity(chain, float(input_torque_Nm))
             raise TractionLimitError(f"input_torque_Nm = {input_torque_Nm:g} exceeds the traction capacity "
                                      f"{math.copysign(cap, input_torque_Nm):g} N m ({err})", cap) from None
-    return chain.solve_output(float(output_torque_Nm))
+    return _credible(chain.solve_output(float(output_torque_Nm)))
 
 
 def max_input_torque(variator, input_speed_rad_s, normal_force_N, *, ideal_ratio=None, tilt_angle_rad=None,

@@ -20,24 +20,34 @@ cached under ``cache_dir()`` by a hash of everything they depend on.
 
 import hashlib
 import json
+import logging
 import math
 import os
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import RectBivariateSpline
 
-from .ehl import SPEED_EXPONENT, central_film_thickness
-from .hertz import hertz_contact
-from .traction import Quadrature, contact_traction, limiting_traction
+from . import container
+from .cache import cache_dir, source_hash
 
-__all__ = ["TableGrid", "ContactTable", "VariatorTables", "variator_tables", "cache_dir", "TABLE_QUADRATURE"]
+# The EHL integrals (hertz, ehl, traction) and scipy's splines are imported where the tables are computed: a model
+# that only reads precomputed tables (an FMU's runtime) never imports them.
 
-TABLE_QUADRATURE = Quadrature(32, 32)
-TABLE_VERSION = 3  # bump when the table content or layout changes
-_BODY_CODES = {"input": 0, "output": 1, "idler": 2}
+__all__ = ["TableGrid", "ContactTable", "VariatorTables", "variator_tables", "table_file", "tables_known",
+           "TABLE_QUADRATURE",
+           "PHYSICS_SOURCES", "GRID_NAMES"]
+
+TABLE_QUADRATURE = (32, 32)  # transverse x rolling nodes per sub-domain (finer than the steady-state default)
+# the modules whose content the tables depend on: the cache key hashes them (and the table layout, this module)
+PHYSICS_SOURCES = ("tables.py", "container.py", "traction.py", "hertz.py", "ehl.py", "materials.py", "variators.py",
+                   "bearings.py", "schema.py", "_checks.py")
+BODY_CODES = {"input": 0, "output": 1, "idler": 2}
+log = logging.getLogger("cvt_fmu")
+# block "tables.grid": the kernel declares the same names (cvt_kernel.h, CVT_GRID) and checks them
+GRID_NAMES = ("ncontacts", "log_rho_min", "log_rho_step", "log_rho_nodes", "beta_nodes", "beta_step", "film_exponent")
 
 
 @dataclass(frozen=True)
@@ -110,7 +120,11 @@ class ContactTable:
 
 @dataclass
 class VariatorTables:
-    """Everything the dynamics kernel needs to know about a variator's contacts and kinematics."""
+    """Everything the dynamics kernel needs to know about a variator's contacts and kinematics.
+
+    ``to_blocks`` gives the CVTB container blocks the kernel reads (cvt_kernel.h: block ``tables.grid`` and the
+    ``geometry.*`` and ``contact<i>.*`` blocks); ``from_blocks`` reads them back.
+    """
 
     variator: str
     grid: TableGrid
@@ -118,79 +132,107 @@ class VariatorTables:
     ideal_ratio: np.ndarray  # (G,) ideal ratio on the geometry grid (monotonic)
     clamping_factor: np.ndarray  # (G,) axial clamping force / input-contact normal force
     contacts: list
-    film_exponent: float = SPEED_EXPONENT
+    film_exponent: float
 
+    def grid_values(self) -> dict:
+        """The values of block ``tables.grid`` by name, in the order :data:`GRID_NAMES`."""
+        lr = self.grid.log_rho
+        values = {"ncontacts": len(self.contacts), "log_rho_min": lr[0], "log_rho_step": lr[1] - lr[0],
+                  "log_rho_nodes": len(lr), "beta_nodes": self.grid.beta_intervals + 1,
+                  "beta_step": (math.pi / 4) / self.grid.beta_intervals, "film_exponent": self.film_exponent}
+        return {name: values[name] for name in GRID_NAMES}
 
-def cache_dir():
-    """Directory of the table cache: $CVT_FMU_CACHE, else $XDG_CACHE_HOME/cvt-fmu, else ~/.cache/cvt-fmu."""
-    env = os.environ.get("CVT_FMU_CACHE")
-    if env:
-        return Path(env)
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "cvt-fmu"
+    def to_blocks(self) -> dict:
+        """The container blocks; ``tables.grid_names`` names the values of ``tables.grid`` (the kernel checks them
+        against its own layout)."""
+        values = self.grid_values()
+        meta = {"variator": self.variator, "grid": vars(self.grid),
+                "contacts": [{"name": c.name, "body": c.body, "load_share": c.load_share, "spin_sign": c.spin_sign}
+                             for c in self.contacts]}
+        blocks = {"tables.meta": json.dumps(meta), "tables.grid": np.array(list(values.values()), float),
+                  "tables.grid_names": ",".join(values),
+                  "geometry.tilts": self.geometry_tilts, "geometry.ideal_ratio": self.ideal_ratio,
+                  "geometry.clamping_factor": self.clamping_factor}
+        for k, c in enumerate(self.contacts):
+            blocks[f"contact{k}.info"] = np.array([BODY_CODES[c.body], c.load_share, len(c.tilts), len(c.log_loads)])
+            for name in ("tilts", "log_loads", "scalars", "newtonian", "table", "geometry"):
+                blocks[f"contact{k}.{name}"] = getattr(c, name)
+        return blocks
+
+    @classmethod
+    def from_blocks(cls, blocks: dict) -> "VariatorTables":
+        meta = json.loads(blocks["tables.meta"])
+        grid = dict(zip(blocks["tables.grid_names"].decode().split(","), blocks["tables.grid"]))
+        g = TableGrid(**meta["grid"])
+        contacts = []
+        for k, m in enumerate(meta["contacts"]):
+            info = blocks[f"contact{k}.info"]
+            nk, nl = int(info[2]), int(info[3])
+            nr, nw = len(g.log_rho), g.beta_intervals + 1
+            shapes = {"tilts": (nk,), "log_loads": (nl,), "scalars": (nk, nl, 5), "newtonian": (nk, nl, 2),
+                      "table": (nk, nl, 2, nr, nw, 2, 4), "geometry": (-1, 4)}
+            contacts.append(ContactTable(**m, **{f: blocks[f"contact{k}.{f}"].reshape(shape)
+                                                 for f, shape in shapes.items()}))
+        return cls(meta["variator"], g, blocks["geometry.tilts"], blocks["geometry.ideal_ratio"],
+                   blocks["geometry.clamping_factor"], contacts, float(grid["film_exponent"]))
 
 
 def _key(variator, normal_forces, grid):
-    blob = json.dumps({"v": TABLE_VERSION, "variator": variator.parameters(), "fn": [repr(float(f)) for f in normal_forces],
-                       "grid": vars(grid), "q": [TABLE_QUADRATURE.n_transverse, TABLE_QUADRATURE.n_rolling]},
+    blob = json.dumps({"sources": source_hash(*PHYSICS_SOURCES), "variator": variator.parameters(),
+                       "fn": [repr(float(f)) for f in normal_forces], "grid": vars(grid), "q": TABLE_QUADRATURE},
                       sort_keys=True, default=repr)
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
-_MEMORY = {}
+def table_file(variator, normal_forces_N, grid: TableGrid = DEFAULT_GRID) -> str:
+    """File name of a variator's tables in the cache (and in an FMU's resources): keyed on the variator's
+    parameters, the normal-force nodes, the grid and the content of the code that computes them."""
+    forces = np.atleast_1d(np.asarray(normal_forces_N, dtype=float))
+    return f"tables-{_key(variator, forces, grid)}.cvtb"
+
+
+_MEMORY: dict[str, tuple] = {}
+
+
+def tables_known(variator, normal_forces_N, grid: TableGrid = DEFAULT_GRID, search_dirs=()) -> bool:
+    """Are the tables in memory, in ``search_dirs`` or in the disk cache (else :func:`variator_tables` computes
+    them)?"""
+    name = table_file(variator, normal_forces_N, grid)
+    return name in _MEMORY or any((Path(d) / name).exists() for d in (*search_dirs, cache_dir()))
 
 
 def variator_tables(variator, normal_forces_N, grid: TableGrid = DEFAULT_GRID, workers=None, search_dirs=()):
     """Contact tables of a variator for the given normal-force nodes (one force: constant clamping).
 
-    Looked up in memory, then in ``search_dirs`` and the disk cache, else computed (in parallel processes)
-    and written to the cache.
+    Looked up in memory, then in ``search_dirs`` and the disk cache, else computed (in parallel processes) and
+    written to the cache. Returns (VariatorTables, bytes of the container file, path of the file or None).
     """
-    forces = np.atleast_1d(np.asarray(normal_forces_N, dtype=float))
-    key = _key(variator, forces, grid)
-    if key in _MEMORY:
-        return _MEMORY[key]
+    name = table_file(variator, normal_forces_N, grid)
+    if name in _MEMORY:
+        return _MEMORY[name]
     for d in (*map(Path, search_dirs), cache_dir()):
-        path = d / f"tables-{key}.npz"
+        path = d / name
         if path.exists():
-            _MEMORY[key] = _load(path)
-            return _MEMORY[key]
+            data = path.read_bytes()
+            _MEMORY[name] = (VariatorTables.from_blocks(container.read(data)), data, path)
+            return _MEMORY[name]
+    forces = np.atleast_1d(np.asarray(normal_forces_N, dtype=float))
+    began = time.perf_counter()
+    log.info("computing the contact tables of the %s variator at %d normal force(s) (cached in %s; seconds to a "
+             "minute)", variator.name, len(forces), cache_dir())
     tables = _compute(variator, forces, grid, workers)
-    path = cache_dir() / f"tables-{key}.npz"
+    log.info("contact tables computed in %.1f s", time.perf_counter() - began)
+    data = container.pack(tables.to_blocks())
+    path = cache_dir() / name
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-        _save(tables, tmp)
+        tmp = path.with_name(f"{name}.{os.getpid()}.tmp")
+        tmp.write_bytes(data)
         os.replace(tmp, path)
-    except OSError:
-        pass  # a read-only cache only costs the recomputation next time
-    _MEMORY[key] = tables
-    return tables
-
-
-def table_file(variator, normal_forces_N, grid: TableGrid = DEFAULT_GRID):
-    """Cache file name of a variator's tables (to ship them inside an FMU)."""
-    forces = np.atleast_1d(np.asarray(normal_forces_N, dtype=float))
-    return f"tables-{_key(variator, forces, grid)}.npz"
-
-
-def _save(t, path):
-    arrays = {"geometry_tilts": t.geometry_tilts, "ideal_ratio": t.ideal_ratio, "clamping_factor": t.clamping_factor}
-    meta = {"variator": t.variator, "grid": vars(t.grid), "film_exponent": t.film_exponent, "contacts": []}
-    for k, c in enumerate(t.contacts):
-        meta["contacts"].append({"name": c.name, "body": c.body, "load_share": c.load_share, "spin_sign": c.spin_sign})
-        for field in ("tilts", "log_loads", "scalars", "newtonian", "table", "geometry"):
-            arrays[f"c{k}_{field}"] = getattr(c, field)
-    np.savez(path, meta=json.dumps(meta), **arrays)
-
-
-def _load(path):
-    with np.load(path) as d:
-        meta = json.loads(str(d["meta"]))
-        contacts = [ContactTable(**m, **{f: np.ascontiguousarray(d[f"c{k}_{f}"]) for f in
-                                         ("tilts", "log_loads", "scalars", "newtonian", "table", "geometry")})
-                    for k, m in enumerate(meta["contacts"])]
-        return VariatorTables(meta["variator"], TableGrid(**meta["grid"]), d["geometry_tilts"].copy(),
-                              d["ideal_ratio"].copy(), d["clamping_factor"].copy(), contacts, meta["film_exponent"])
+    except OSError:  # a read-only cache only costs the recomputation next time
+        path = None
+    _MEMORY[name] = (tables, data, path)
+    return _MEMORY[name]
 
 
 def _hertz_nodes(variator, grid):
@@ -205,6 +247,12 @@ def _hertz_nodes(variator, grid):
 
 def _node_job(args):
     """Tables of one contact at one (tilt, force) node."""
+    from scipy.interpolate import RectBivariateSpline
+
+    from .ehl import central_film_thickness
+    from .hertz import hertz_contact
+    from .traction import Quadrature, contact_traction, limiting_traction
+
     variator, contact_index, tilt, fn, grid = args
     c = variator.contacts(tilt)[contact_index]
     fluid = variator.fluid
@@ -220,7 +268,8 @@ def _node_job(args):
     for half, beta in enumerate(grid.beta_halves):
         LR, BE = np.meshgrid(lr, beta, indexing="ij")
         v = 10.0 ** LR.ravel() * h_ref / kappa  # |v~| for rho_hat at h = h_ref
-        r = contact_traction(hc, h_ref, fluid, v * np.sin(BE.ravel()), v * np.cos(BE.ravel()) / ay, TABLE_QUADRATURE)
+        r = contact_traction(hc, h_ref, fluid, v * np.sin(BE.ravel()), v * np.cos(BE.ravel()) / ay,
+                             Quadrature(*TABLE_QUADRATURE))
         f = (np.abs(r.force_N) / f_lim).reshape(LR.shape)
         m = (np.abs(r.spin_moment_Nm) / (f_lim * ay)).reshape(LR.shape)
         # Mirror a few nodes across the outer edge with the symmetries of F and M, so that the splines obey them
@@ -278,6 +327,8 @@ def _compute(variator, forces, grid, workers):
             table=np.ascontiguousarray(np.array([r[2] for r in res]).reshape(*shape, *res[0][2].shape)),
             geometry=np.ascontiguousarray([[cs[i].body_radius_m, cs[i].roller_arm_m, cs[i].normal_axial,
                                             cs[i].normal_roller] for cs in geo])))
+    from .ehl import SPEED_EXPONENT
+
     ratio = np.array([variator.ideal_ratio(g) for g in geo_tilts])
     clamp = np.array([variator.clamping_force_N(1.0, g) for g in geo_tilts])
-    return VariatorTables(variator.name, grid, geo_tilts, ratio, clamp, contacts)
+    return VariatorTables(variator.name, grid, geo_tilts, ratio, clamp, contacts, SPEED_EXPONENT)

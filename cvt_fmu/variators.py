@@ -16,14 +16,13 @@ what they reduce to, and tests/test_variators.py checks them against each other.
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import ClassVar
-
-from scipy.optimize import brentq
 
 from ._checks import check_choice, check_positive, check_range
 from .bearings import PalmgrenBearing, ThrustBearing
 from .materials import Solid, TractionFluid
+from .schema import check_fields, field, redefault
 
 __all__ = ["Contact", "Variator", "PlanetaryVariator", "ToroidalVariator", "HalfToroidalVariator",
            "FullToroidalVariator", "VARIATORS", "make_variator"]
@@ -150,7 +149,11 @@ class Variator(ABC):
             return t_lo
         if r == hi:
             return t_hi
-        return brentq(lambda g: self.ideal_ratio(g) - r, t_lo, t_hi, xtol=1e-15)
+        return min(max(self._tilt_at(r), t_lo), t_hi)
+
+    @abstractmethod
+    def _tilt_at(self, ratio):
+        """Closed-form inverse of :meth:`ideal_ratio` [rad]."""
 
     def torque_scales_Nm(self, normal_force_N, tilt_angle_rad):
         """(N F_N,in r_in, N F_N,out r_out) [N m]: t_in = T_in / first, t_out = T_out / second
@@ -187,60 +190,55 @@ class PlanetaryVariator(Variator):
 
     Input disc 0, free sun 1, output disc 2; n balls on axles fixed in the carrier.
 
-    Parameters
-    ----------
-    ball_radius_m : float
-        Ball radius r_B [m] (Table 1: 0.05).
-    aspect_ratio : float
-        k = r_1 / r_B, sun radius over ball radius [-] (Table 1: 0.5).
-    input_contact_angle_rad, output_contact_angle_rad : float
-        theta_0 and theta_2, angle of the disc contact from the ball's radial line [rad] (Table 1: 45 deg).
-    n_balls : int
-        Number of balls. Not in the paper; 4 is the largest number that fits around the sun with k = 0.5
-        (sin(pi/n) >= 1/(1+k)), and with it the paper's 12 kW at 2000 rpm and F_N0 = 1.5 kN is just
-        inside the traction limit.
-    tilt_safety_factor : float
-        The geometric tilt limits of eq 9 are multiplied by this factor (paper: 0.8).
-    disc_profile_radius_m : float
-        Meridional radius of the discs' concave (conforming) profile [m]; inf = straight cone, as the
-        paper's "half cone angle" suggests (our default).
-    sun_crown_radius_m : float
-        Axial crown radius of the sun [m]; inf = cylinder (default).
-    ball_bearing, sun_bearing : PalmgrenBearing
-        Support bearings. Each ball turns on two needle-roller bearings on its axle (d = 15 mm, f0 = 12 as
-        printed in eq 18, the top of Palmgren's range, typical of needle bearings in an oil bath); the sun
-        on two deep-groove ball bearings (d = 30 mm, inside the 50 mm sun, f0 = 2 for an oil bath).
-    solid, fluid : Solid, TractionFluid
+    Every field is declared with its unit, description and allowed range (:mod:`cvt_fmu.schema`).
+
+    Notes
+    -----
+    n_balls is not in the paper; 4 is the largest number that fits around the sun with k = 0.5
+    (sin(pi/n) >= 1/(1+k)), and with it the paper's 12 kW at 2000 rpm and F_N0 = 1.5 kN is just inside the
+    traction limit. The discs' meridional profile radius defaults to inf (a straight cone, as the paper's "half
+    cone angle" suggests), the sun's crown radius to inf (a cylinder). Bearings: each ball turns on two
+    needle-roller bearings on its axle (d = 15 mm, f0 = 12 as printed in eq 18, the top of Palmgren's range,
+    typical of needle bearings in an oil bath); the sun on two deep-groove ball bearings (d = 30 mm, inside the
+    50 mm sun, f0 = 2 for an oil bath).
     """
 
     name: ClassVar[str] = "planetary"
 
-    ball_radius_m: float = 0.05
-    aspect_ratio: float = 0.5
-    input_contact_angle_rad: float = math.pi / 4
-    output_contact_angle_rad: float = math.pi / 4
-    n_balls: int = 4
-    tilt_safety_factor: float = 0.8
-    disc_profile_radius_m: float = math.inf
-    sun_crown_radius_m: float = math.inf
-    ball_bearing: PalmgrenBearing = field(default_factory=lambda: PalmgrenBearing(mean_diameter_m=0.015))
-    sun_bearing: PalmgrenBearing = field(default_factory=lambda: PalmgrenBearing(mean_diameter_m=0.03, f0=2.0))
-    solid: Solid = field(default_factory=Solid)
-    fluid: TractionFluid = field(default_factory=TractionFluid)
+    ball_radius_m: float = field(0.05, unit="m", min=0.0, max=1.0, min_open=True,
+                                 description="Ball radius r_B (planetary Table 1: 0.05 m)")
+    aspect_ratio: float = field(0.5, min=0.0, max=10.0, min_open=True,
+                                description="Sun radius over ball radius k = r_1 / r_B (Table 1: 0.5)")
+    input_contact_angle_rad: float = field(math.pi / 4, unit="rad", min=0.0, max=math.pi / 2, min_open=True,
+                                           max_open=True, description="Angle theta_0 of the input-disc contact from "
+                                                                      "the ball's radial line (Table 1: 45 deg)")
+    output_contact_angle_rad: float = field(math.pi / 4, unit="rad", min=0.0, max=math.pi / 2, min_open=True,
+                                            max_open=True, description="Angle theta_2 of the output-disc contact "
+                                                                       "from the ball's radial line (45 deg)")
+    n_balls: int = field(4, min=2, max=64, description="Number of balls (at most as many as fit around the sun)")
+    tilt_safety_factor: float = field(0.8, min=0.0, max=1.0, min_open=True, max_open=True,
+                                      description="Factor on the geometric tilt limits of planetary eq 9 (paper: "
+                                                  "0.8)")
+    disc_profile_radius_m: float = field(math.inf, unit="m", min=0.0, max=math.inf, min_open=True, allow_inf=True,
+                                         description="Meridional radius of the discs' concave profile, above the "
+                                                     "ball radius (inf: straight cone)")
+    sun_crown_radius_m: float = field(math.inf, unit="m", min=0.0, max=math.inf, min_open=True, allow_inf=True,
+                                      description="Axial crown radius of the sun (inf: cylinder)")
+    ball_bearing: PalmgrenBearing = field(default_factory=lambda: PalmgrenBearing(mean_diameter_m=0.015),
+                                          description="Ball-axle bearings")
+    sun_bearing: PalmgrenBearing = field(default_factory=lambda: PalmgrenBearing(mean_diameter_m=0.03, f0=2.0),
+                                         description="Sun bearings")
+    solid: Solid = field(default_factory=Solid, description="Balls, discs and sun")
+    fluid: TractionFluid = field(default_factory=TractionFluid, description="Traction fluid")
 
     def __post_init__(self):
-        check_positive("ball_radius_m", self.ball_radius_m)
-        check_range("aspect_ratio", self.aspect_ratio, 0.0, 10.0, lo_open=True)
-        check_range("input_contact_angle_rad", self.input_contact_angle_rad, 0.0, math.pi / 2, lo_open=True, hi_open=True)
-        check_range("output_contact_angle_rad", self.output_contact_angle_rad, 0.0, math.pi / 2, lo_open=True, hi_open=True)
-        check_range("tilt_safety_factor", self.tilt_safety_factor, 0.0, 1.0, lo_open=True, hi_open=True)
+        check_fields(self)
         n_max = self.max_balls
-        if not isinstance(self.n_balls, int) or not 2 <= self.n_balls <= n_max:
+        if not 2 <= self.n_balls <= n_max:
             raise ValueError(f"n_balls = {self.n_balls!r} is outside the allowed range [2, {n_max}]: balls of radius "
                              f"{self.ball_radius_m:g} m around a sun of radius {self.sun_radius_m:g} m")
         check_range("disc_profile_radius_m", self.disc_profile_radius_m, self.ball_radius_m, math.inf,
                     lo_open=True, allow_inf=True)
-        check_positive("sun_crown_radius_m", self.sun_crown_radius_m, allow_inf=True)
 
     @property
     def sun_radius_m(self):
@@ -279,6 +277,13 @@ class PlanetaryVariator(Variator):
         g = float(tilt_angle_rad)
         r0, r2 = self.disc_radii_m
         return math.cos(self.output_contact_angle_rad - g) * r0 / (math.cos(self.input_contact_angle_rad + g) * r2)
+
+    def _tilt_at(self, ratio):
+        """Eq 7 solved for the tilt: cos(t2 - g) = q cos(t0 + g), q = tau r_2 / r_0, gives
+        tan g = (q cos t0 - cos t2) / (sin t2 + q sin t0)."""
+        r0, r2 = self.disc_radii_m
+        q, t0, t2 = ratio * r2 / r0, self.input_contact_angle_rad, self.output_contact_angle_rad
+        return math.atan2(q * math.cos(t0) - math.cos(t2), math.sin(t2) + q * math.sin(t0))
 
     def contacts(self, tilt_angle_rad):
         """Input disc, sun and output disc contacts of one ball (eqs 1-5, 15-17).
@@ -334,46 +339,37 @@ class PlanetaryVariator(Variator):
 class ToroidalVariator(Variator):
     """Toroidal traction CVT (Carbone et al. 2004, Table 1); base of the half- and full-toroidal variants.
 
-    Parameters
-    ----------
-    cavity_radius_m : float
-        r0, radius of the toroidal cavity [m] (40 mm).
-    roller_curvature_radius_m : float
-        r22, meridional radius of the roller crown [m] (HT 32 mm, FT 26.4 mm), < r0.
-    half_cone_angle_rad : float
-        theta [rad] (HT pi/3, FT pi/2).
-    aspect_ratio : float
-        k = e / r0 [-] (HT 0.625, FT 0.25).
-    ratio_min, ratio_max : float
-        Admissible ideal speed ratio range (0.5-2.0); it fixes the tilt range.
-    rollers_per_cavity, cavities : int
-        n and m (not in the paper; HT 2 x 2 and FT 3 x 2, as in production double-cavity units).
-    thrust_bearing : ThrustBearing
-        Roller thrust bearing (eq 10).
-    solid, fluid : Solid, TractionFluid
+    Every field is declared with its unit, description and allowed range (:mod:`cvt_fmu.schema`).
+
+    Notes
+    -----
+    The numbers of rollers per cavity and of cavities are not in the paper: HT 2 x 2 and FT 3 x 2, as in
+    production double-cavity units. The admissible ratio range (0.5-2.0) fixes the tilt range.
     """
 
-    cavity_radius_m: float = 0.04
-    roller_curvature_radius_m: float = 0.032
-    half_cone_angle_rad: float = math.pi / 3
-    aspect_ratio: float = 0.625
-    ratio_min: float = 0.5
-    ratio_max: float = 2.0
-    rollers_per_cavity: int = 2
-    cavities: int = 2
-    thrust_bearing: ThrustBearing = field(default_factory=ThrustBearing)
-    solid: Solid = field(default_factory=Solid)
-    fluid: TractionFluid = field(default_factory=TractionFluid)
+    cavity_radius_m: float = field(0.04, unit="m", min=0.0, max=1.0, min_open=True,
+                                   description="Radius r0 of the toroidal cavity (Carbone Table 1: 40 mm)")
+    roller_curvature_radius_m: float = field(0.032, unit="m", min=0.0, max=1.0, min_open=True,
+                                             description="Meridional radius r22 of the roller crown, below r0 "
+                                                         "(HT 32 mm, FT 26.4 mm)")
+    half_cone_angle_rad: float = field(math.pi / 3, unit="rad", min=0.0, max=math.pi / 2, min_open=True,
+                                       description="Half cone angle theta (HT pi/3, FT pi/2)")
+    aspect_ratio: float = field(0.625, min=0.0, max=10.0, min_open=True,
+                                description="Aspect ratio k = e / r0 of the cavity (HT 0.625, FT 0.25)")
+    ratio_min: float = field(0.5, min=0.0, max=1.0, min_open=True, max_open=True,
+                             description="Smallest admissible ideal speed ratio (output over input speed)")
+    ratio_max: float = field(2.0, min=1.0, max=10.0, min_open=True,
+                             description="Largest admissible ideal speed ratio (output over input speed)")
+    rollers_per_cavity: int = field(2, min=1, max=16, description="Number of rollers in each cavity")
+    cavities: int = field(2, min=1, max=4, description="Number of cavities (each with its input and output disc)")
+    thrust_bearing: ThrustBearing = field(default_factory=ThrustBearing, description="Roller thrust bearing")
+    solid: Solid = field(default_factory=Solid, description="Rollers and discs")
+    fluid: TractionFluid = field(default_factory=TractionFluid, description="Traction fluid")
 
     def __post_init__(self):
-        r0 = check_positive("cavity_radius_m", self.cavity_radius_m)
-        check_range("roller_curvature_radius_m", self.roller_curvature_radius_m, 0.0, r0, lo_open=True, hi_open=True)
-        check_range("half_cone_angle_rad", self.half_cone_angle_rad, 0.0, math.pi / 2, lo_open=True)
-        check_range("aspect_ratio", self.aspect_ratio, 0.0, 10.0, lo_open=True)
-        for name in ("rollers_per_cavity", "cavities"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} = {value!r} is outside the allowed range: an integer >= 1")
+        check_fields(self)
+        check_range("roller_curvature_radius_m", self.roller_curvature_radius_m, 0.0, self.cavity_radius_m,
+                    lo_open=True, hi_open=True)
         limit = 0.999 * self.half_cone_angle_rad  # contact points stay on either side of the roller axis
         lo, hi = self._ratio_at(-limit), self._ratio_at(limit)
         check_range("ratio_min", self.ratio_min, lo, 1.0, hi_open=True)
@@ -399,9 +395,14 @@ class ToroidalVariator(Variator):
     @property
     def tilt_range_rad(self):
         """Tilt angles at ratio_min and ratio_max [rad]."""
-        limit = 0.999 * self.half_cone_angle_rad
-        return (brentq(lambda g: self._ratio_at(g) - self.ratio_min, -limit, 0.0, xtol=1e-15),
-                brentq(lambda g: self._ratio_at(g) - self.ratio_max, 0.0, limit, xtol=1e-15))
+        return self._tilt_at(self.ratio_min), self._tilt_at(self.ratio_max)
+
+    def _tilt_at(self, ratio):
+        """Eqs 4-5 solved for the tilt: (r - 1)(1 + k) = (r - 1) cos t cos g + (r + 1) sin t sin g, i.e.
+        R cos(g - phi) = C with phi = atan2((r + 1) sin t, (r - 1) cos t); the branch through g = 0 at r = 1."""
+        k, t = self.aspect_ratio, self.half_cone_angle_rad
+        a, b, c = (ratio - 1.0) * math.cos(t), (ratio + 1.0) * math.sin(t), (ratio - 1.0) * (1.0 + k)
+        return math.atan2(b, a) - math.acos(c / math.hypot(a, b))
 
     def ideal_ratio(self, tilt_angle_rad):
         """sr_ID = |omega_3| / |omega_1| = r1 / r3 = (1 + k - cos(theta + gamma)) / (1 + k - cos(theta - gamma)) (eqs 4-5)."""
@@ -461,10 +462,10 @@ class FullToroidalVariator(ToroidalVariator):
 
     name: ClassVar[str] = "full-toroidal"
 
-    roller_curvature_radius_m: float = 0.0264
-    half_cone_angle_rad: float = math.pi / 2
-    aspect_ratio: float = 0.25
-    rollers_per_cavity: int = 3
+    roller_curvature_radius_m: float = redefault(ToroidalVariator, "roller_curvature_radius_m", 0.0264)
+    half_cone_angle_rad: float = redefault(ToroidalVariator, "half_cone_angle_rad", math.pi / 2)
+    aspect_ratio: float = redefault(ToroidalVariator, "aspect_ratio", 0.25)
+    rollers_per_cavity: int = redefault(ToroidalVariator, "rollers_per_cavity", 3)
 
 
 VARIATORS = {cls.name: cls for cls in (PlanetaryVariator, HalfToroidalVariator, FullToroidalVariator)}

@@ -1,6 +1,14 @@
 import math
+import os
+from pathlib import Path
 
+import numpy as np
 import pytest
+
+# The tests never write into the user's cache: tables, kernels and FMUs go to a cache of their own (kept between runs
+# of a checkout for speed; $CVT_FMU_TEST_CACHE moves it).
+os.environ["CVT_FMU_CACHE"] = os.environ.get("CVT_FMU_TEST_CACHE",
+                                             str(Path(__file__).resolve().parent.parent / "build" / "test-cache"))
 
 RPM = math.pi / 30.0
 
@@ -11,28 +19,50 @@ def w2000():
     return 2000.0 * RPM
 
 
-def run_component(kind, start, stop_time, record, step=0.01, interval=None):
-    """Run one powertrain FMU alone (its inputs held at their start values) with the project's master; returns
-    the SimulationResult with ``record`` (output names) under 'c.<name>'."""
-    from vehicle.build import fmu_path
-    from vehicle.master import Component, System, simulate
+class Record(dict):
+    """Recorded outputs of :func:`run_model` by name (arrays), with ``time``."""
 
-    system = System({"c": Component(str(fmu_path(kind)), start)}, [])
-    return simulate(system, stop_time, step, [f"c.{name}" for name in record], interval)
+    time: np.ndarray
+
+
+def run_model(model, inputs, stop_time, record, step=0.01, interval=None):
+    """Run a plain model (a powertrain component or the DynamicCVT) with its inputs held at ``inputs``; returns the
+    outputs ``record`` at 0 and every ``interval`` (default: every step)."""
+    every = max(1, int(round((interval or step) / step)))
+    n = int(round(stop_time / step))
+    y = model.start(inputs)
+    rows, times = [[y[k] for k in record]], [0.0]
+    for k in range(n):
+        y = model.step(step, inputs)
+        if (k + 1) % every == 0:
+            rows.append([y[name] for name in record])
+            times.append((k + 1) * step)
+    data = np.array(rows)
+    out = Record({name: data[:, j] for j, name in enumerate(record)})
+    out.time = np.array(times)
+    return out
+
+
+@pytest.fixture(scope="session")
+def engine_map():
+    """The default engine map (the Saturn 1.9 L of the bundled scenarios)."""
+    from vehicle.scenario import load_scenario
+
+    return load_scenario("midsize_car").engine_map()
 
 
 @pytest.fixture(scope="session")
 def cycle_runs():
-    """The default car with the traction CVT on every cycle (shipped scenarios): {cycle: (scenario, result,
+    """The default car with the traction CVT on every cycle (bundled scenarios): {cycle: (scenario, result,
     summary)}, run once per session."""
-    from vehicle.scenario import SCENARIOS, load_scenario
+    from vehicle.scenario import bundled_scenarios, load_scenario
     from vehicle.study import run_variant, summarise
 
     runs = {}
-    for path in sorted(SCENARIOS.glob("midsize_*.toml")):
-        if path.stem == "midsize_car":
+    for name in bundled_scenarios():
+        if name == "midsize_car":
             continue
-        scenario = load_scenario(path)
+        scenario = load_scenario(name)
         result = run_variant(scenario, "cvt")
         runs[scenario.cycle] = (scenario, result, summarise(scenario, "cvt", result))
     return runs
@@ -41,8 +71,7 @@ def cycle_runs():
 @pytest.fixture(scope="session")
 def wltc_study(tmp_path_factory):
     """The README's main job: the default WLTC study with both baselines, written to a folder."""
-    from vehicle.scenario import SCENARIOS
     from vehicle.study import run_study
 
     out = tmp_path_factory.mktemp("wltc3b")
-    return out, run_study(SCENARIOS / "midsize_wltc3b.toml", out)
+    return out, run_study("midsize_wltc3b", out)

@@ -1,4 +1,5 @@
-"""The powertrain FMUs: complete modelDescriptions (fmpy validate), units and descriptions, documentation."""
+"""The powertrain FMUs: complete modelDescriptions (fmpy validate) from the components' declared interfaces, units
+and descriptions, documentation, and the cache that follows the code."""
 
 import zipfile
 
@@ -6,26 +7,49 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from vehicle.build import COMPONENTS, build_component_fmu, fmu_path
+from cvt_fmu.fmi.build import build_fmu
+from vehicle import build
+from vehicle.build import COMPONENTS, component_spec, fmu_path
+from vehicle.scenario import bundled_cycles, cycle_path, load_scenario
+
+
+def path_of(kind):
+    if kind in ("engine", "controller"):
+        return fmu_path(kind, engine_map=load_scenario("midsize_car").engine_map_files)
+    if kind == "driver":
+        return fmu_path(kind, cycles=[str(cycle_path(c)) for c in bundled_cycles()])
+    return fmu_path(kind)
 
 
 @pytest.mark.parametrize("kind", sorted(COMPONENTS))
 def test_component_fmu_is_valid_and_documented(kind):
-    path = str(fmu_path(kind))
+    path = str(path_of(kind))
     assert validate_fmu(path) == []
     md = read_model_description(path)
     cls = COMPONENTS[kind][0]
-    names = {v.name for v in md.modelVariables}
-    assert names == {row[0] for row in (*cls.PARAMETERS, *cls.INPUTS, *cls.OUTPUTS)}
-    for v in md.modelVariables:
-        assert v.description, f"{kind}.{v.name} has no description"
+    assert [v.name for v in md.modelVariables] == [v.name for v in cls.interface.variables]  # one schema
+    for v, declared in zip(md.modelVariables, cls.interface.variables):
+        assert v.description == declared.description
+        assert v.causality == declared.causality
         if v.type == "Real":
-            assert v.unit is not None or v.declaredType is not None, f"{kind}.{v.name} has no unit"
+            assert v.unit == declared.unit, f"{kind}.{v.name} has no unit"
     with zipfile.ZipFile(path) as z:
         doc = z.read("documentation/index.html").decode()
-        assert all(name in doc for name in names)
+        assert all(v.name in doc for v in cls.interface.variables)
 
 
 def test_build_rejects_a_bad_path(tmp_path):
     with pytest.raises(ValueError, match="must end in .fmu"):
-        build_component_fmu("engine", tmp_path / "engine.zip")
+        build_fmu(component_spec("clutch"), tmp_path / "clutch.zip")
+    with pytest.raises(ValueError, match="component = 'gearbox' is not one of"):
+        component_spec("gearbox")
+
+
+def test_the_fmu_cache_follows_the_code_and_the_data(monkeypatch, tmp_path):
+    first = fmu_path("clutch")
+    assert fmu_path("clutch") == first
+    monkeypatch.setattr(build, "code_hash", lambda: "edited")
+    assert fmu_path("clutch") != first
+    a = fmu_path("driver", cycles=[str(cycle_path("udds"))])
+    b = fmu_path("driver", cycles=[str(cycle_path("hwfet"))])
+    assert a != b

@@ -46,13 +46,53 @@ def test_traction_limit_exits_nonzero_with_the_capacity_on_stderr():
     (["--ideal-ratio", "9"], "ideal_ratio = 9 is outside the allowed range"),
     (["--ideal-ratio", "nan"], "ideal_ratio = nan is not a finite number"),
     (["--ideal-ratio", "1", "--set", "n_balls=9"], "n_balls = 9 is outside the allowed range"),
-    (["--ideal-ratio", "1", "--set", "wheels=2"], "--set"),
+    (["--ideal-ratio", "1", "--set", "wheels=2"], "unknown parameter(s) wheels of the planetary variator"),
+    (["--ideal-ratio", "1", "--set", "solid=3"], "unknown parameter(s) solid of the planetary variator"),
+    (["--ideal-ratio", "1", "--set", "fluid.temperature_C=900"], "fluid.temperature_C = 900 is outside"),
+    (["--ideal-ratio", "1", "--normal-force", "1e9"], "normal_force_N = 1e+09 is outside the allowed range"),
 ])
 def test_bad_input_is_reported(args, message, capsys):
     base = ["steady", "--variator", "planetary", "--input-speed-rpm", "2000", "--normal-force", "1500",
             "--input-torque", "5"]
     assert main(base + args) == 1
     assert message in capsys.readouterr().err
+
+
+def test_every_parameter_can_be_set_and_negative_exponents_are_numbers(capsys):
+    assert main(["steady", "--variator", "half-toroidal", "--ideal-ratio", "1", "--input-speed-rpm", "2000",
+                 "--load-parameter", "24", "--input-torque", "-1e2", "--set", "fluid.temperature_C=120", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)  # strict JSON: an unloaded contact's infinite safety factor is null
+    assert d["input_torque_Nm"] == pytest.approx(-100.0)
+
+
+def test_json_is_strict_even_without_load(capsys):
+    assert main(["steady", "--variator", "planetary", "--ideal-ratio", "1", "--input-speed-rpm", "2000",
+                 "--normal-force", "1500", "--input-torque", "0", "--json"]) == 0
+    text = capsys.readouterr().out
+    assert "NaN" not in text and "Infinity" not in text
+    json.loads(text)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["map", "--variator", "planetary", "--normal-force", "1500", "--torque-max", "40", "--torques", "0", "-o", "x"],
+     "--torques = 0 must be at least 1"),
+])
+def test_bad_options_are_messages_not_tracebacks(args, message, capsys):
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_output_under_a_file_is_a_message(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["figures", "-o", str(blocker / "out"), "--only", "planetary_03"]) == 1
+    assert "error:" in capsys.readouterr().err
+
+
+def test_figure_names_are_listed():
+    r = run("figures", "-o", "x", "--only", "bogus_name")
+    assert r.returncode == 2 and "planetary_03" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_unknown_variator_is_a_usage_error():

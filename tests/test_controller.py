@@ -5,18 +5,24 @@ import math
 import control
 import numpy as np
 import pytest
+from conftest import run_model
 
-from conftest import run_component
-from vehicle.controller import design_ratio_controller, plant
-from vehicle.engine import RPM, EngineMap
-from vehicle.scenario import SCENARIOS
+from vehicle.controller import RatioController, design_ratio_controller, plant
+from vehicle.engine import RPM
 
 OUT = ["ratio_command", "throttle", "target_engine_speed_rad_s", "requested_power_W", "speed_error"]
 
 
 @pytest.fixture(scope="module")
-def engine():
-    return EngineMap.saturn(SCENARIOS / "engines")
+def engine(engine_map):
+    return engine_map
+
+
+def run_component(engine, start, stop_time, record, step=0.01, interval=None):
+    names = {v.name for v in RatioController.interface.inputs}
+    inputs = {k: start[k] for k in start if k in names}
+    return run_model(RatioController(engine, **{k: v for k, v in start.items() if k not in names}), inputs,
+                     stop_time, record, step, interval)
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +48,7 @@ def test_margins_recomputed_from_the_discrete_controller_hold(design):
         g = control.sample_system(plant(p["J_e"], p["k_damper"], p["d_damper"], p["tau_actuator"], slope),
                                   design.sample_time_s, method="zoh")
         loop = pi_d * g * delay
-        gm, pm, *_ = control.stability_margins(loop)
+        gm, pm, *_ = control.stability_margins(loop, method="frd")
         assert pm >= design.targets["phase_margin_min_deg"]
         assert 20 * math.log10(gm) >= design.targets["gain_margin_min_dB"]
         poles = control.poles(control.feedback(loop, 1))
@@ -59,25 +65,23 @@ def test_integral_gain_sets_the_crossover(design):
     assert abs(control.evalfr(loop, 1j * design.crossover_rad_s)) == pytest.approx(1.0, rel=1e-6)
 
 
-def test_fmu_targets_the_optimal_line_and_keeps_the_command_in_range(engine, design):
+def test_targets_the_optimal_line_and_keeps_the_command_in_range(engine, design):
     a, b, c, d = design.discrete
     start = {"controller_a": a, "controller_b": b, "controller_c": c, "controller_d": d, "accelerator_pedal": 0.5,
              "engine_speed_rad_s": 2000 * RPM, "output_speed_rad_s": 150.0, "target_filter_time_s": 0.0}
-    r = run_component("controller", start, 5.0, OUT, interval=0.1)
+    r = run_component(engine, start, 5.0, OUT, interval=0.1)
     powers, speeds = engine.optimal_operating_line(speed_min=1200 * RPM)
-    p = r["c.requested_power_W"][-1]
-    assert r["c.target_engine_speed_rad_s"][-1] == pytest.approx(np.clip(np.interp(p, powers, speeds), 1200 * RPM,
+    p = r["requested_power_W"][-1]
+    assert r["target_engine_speed_rad_s"][-1] == pytest.approx(np.clip(np.interp(p, powers, speeds), 1200 * RPM,
                                                                          4500 * RPM))
-    assert np.all((0.5 <= r["c.ratio_command"]) & (r["c.ratio_command"] <= 2.0))
-    assert 0.0 < r["c.throttle"][-1] <= 1.0
+    assert np.all((0.5 <= r["ratio_command"]) & (r["ratio_command"] <= 2.0))
+    assert 0.0 < r["throttle"][-1] <= 1.0
     # released pedal: no power asked, throttle shut, the lowest target speed
-    r = run_component("controller", {**start, "accelerator_pedal": 0.0}, 1.0, OUT, interval=0.1)
-    assert r["c.throttle"][-1] == 0.0 and r["c.requested_power_W"][-1] == 0.0
-    assert r["c.target_engine_speed_rad_s"][-1] == pytest.approx(1200 * RPM)
+    r = run_component(engine, {**start, "accelerator_pedal": 0.0}, 1.0, OUT, interval=0.1)
+    assert r["throttle"][-1] == 0.0 and r["requested_power_W"][-1] == 0.0
+    assert r["target_engine_speed_rad_s"][-1] == pytest.approx(1200 * RPM)
 
 
-def test_fmu_parameters_are_checked():
-    from vehicle.master import CoSimulationError
-
-    with pytest.raises(CoSimulationError, match="ratio_min = 3"):
-        run_component("controller", {"ratio_min": 3.0}, 1.0, OUT)
+def test_parameters_are_checked(engine):
+    with pytest.raises(ValueError, match="ratio_min = 3.0 must be below ratio_max = 2.0"):
+        RatioController(engine, ratio_min=3.0)

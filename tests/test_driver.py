@@ -1,12 +1,11 @@
-"""The driver FMU and the drive cycles it reads."""
+"""The driver and the drive cycles it reads."""
 
 import numpy as np
 import pytest
+from conftest import run_model
 
-from conftest import run_component
-from vehicle.driver import load_cycle
-from vehicle.master import CoSimulationError
-from vehicle.scenario import SCENARIOS
+from vehicle.driver import Cycle, Driver
+from vehicle.scenario import bundled_cycles, cycle_path
 
 OUT = ["accelerator_pedal", "brake_command", "target_speed_m_s", "target_speed_kmh", "cycle_duration_s"]
 # duration [s] and distance [km] of the cycles' README table
@@ -16,38 +15,63 @@ CYCLES = {"wltc3b": (1800, 23.266), "wltc2": (1800, 22.649), "wltc1": (1611, 11.
           "artemis_motorway": (1068, 29.545), "artemis_motorway130": (1068, 28.736)}
 
 
+def run_component(kind, start, stop_time, record, step=0.01, interval=None):
+    cycle = Cycle.load(cycle_path(start.pop("cycle", "wltc3b")))
+    inputs = {k: start.pop(k) for k in list(start) if k == "vehicle_speed_m_s"}
+    return run_model(Driver(cycle, **start), inputs, stop_time, record, step, interval)
+
+
+def test_every_bundled_cycle_is_tabled():
+    assert set(bundled_cycles()) == set(CYCLES)
+
+
 @pytest.mark.parametrize("cycle", sorted(CYCLES))
 def test_cycles_have_their_published_duration_and_distance(cycle):
-    t, v = load_cycle(SCENARIOS / "cycles" / f"{cycle}.csv")
+    c = Cycle.load(cycle_path(cycle))
+    t, v = c.times, c.speeds_m_s
     duration, distance = CYCLES[cycle]
     assert t[-1] == duration and v[0] == 0.0 and v[-1] == 0.0
     assert np.trapezoid(v, t) / 1e3 == pytest.approx(distance, abs=1e-3)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("0,0\n2,10\n1,5\n", "row 3 .*times must increase"),
+    ("0,0\n1,-5\n", "row 2 .*not negative"),
+    ("0,0\n1,x\n", "row 2 .*is not 'time_s, speed_kmh'"),
+    ("0,0\n", "fewer than two rows"),
+])
+def test_a_bad_cycle_is_refused_with_the_row(tmp_path, text, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        Cycle.load(path)
 
 
 def test_brakes_when_too_fast_and_presses_the_pedal_when_too_slow():
     # WLTC 3b at t = 20 s: 6.6 km/h and accelerating
     fast = run_component("driver", {"vehicle_speed_m_s": 10.0}, 20.0, OUT, interval=0.1)
     slow = run_component("driver", {"vehicle_speed_m_s": 0.5}, 20.0, OUT, interval=0.1)
-    assert fast["c.brake_command"][-1] > 0.0 and fast["c.accelerator_pedal"][-1] == 0.0
-    assert slow["c.accelerator_pedal"][-1] > 0.0 and slow["c.brake_command"][-1] == 0.0
+    assert fast["brake_command"][-1] > 0.0 and fast["accelerator_pedal"][-1] == 0.0
+    assert slow["accelerator_pedal"][-1] > 0.0 and slow["brake_command"][-1] == 0.0
     for r in (fast, slow):
-        assert np.all((r["c.accelerator_pedal"] == 0.0) | (r["c.brake_command"] == 0.0))  # never both
-        assert np.all((0.0 <= r["c.accelerator_pedal"]) & (r["c.accelerator_pedal"] <= 1.0))
-        assert r["c.cycle_duration_s"][-1] == 1800.0
+        assert np.all((r["accelerator_pedal"] == 0.0) | (r["brake_command"] == 0.0))  # never both
+        assert np.all((0.0 <= r["accelerator_pedal"]) & (r["accelerator_pedal"] <= 1.0))
+        assert r["cycle_duration_s"][-1] == 1800.0
 
 
 def test_holds_the_car_at_rest_before_the_trace_starts():
     r = run_component("driver", {"vehicle_speed_m_s": 0.0}, 5.0, OUT, interval=0.1)
-    assert np.all(r["c.target_speed_m_s"] == 0.0)
-    assert np.all(r["c.accelerator_pedal"] == 0.0) and np.all(r["c.brake_command"] >= 0.3)
+    assert np.all(r["target_speed_m_s"] == 0.0)
+    assert np.all(r["accelerator_pedal"] == 0.0) and np.all(r["brake_command"] >= 0.3)
 
 
 def test_target_follows_the_trace():
-    t, v = load_cycle(SCENARIOS / "cycles" / "udds.csv")
+    c = Cycle.load(cycle_path("udds"))
+    t, v = c.times, c.speeds_m_s
     r = run_component("driver", {"cycle": "udds"}, 100.0, OUT, interval=0.1)
-    assert np.max(np.abs(r["c.target_speed_m_s"] - np.interp(r.time, t, v))) < 1e-9
+    assert np.max(np.abs(r["target_speed_m_s"] - np.interp(r.time, t, v))) < 1e-9
 
 
 def test_unknown_cycle_is_reported_with_the_known_ones():
-    with pytest.raises(CoSimulationError, match="cycle = 'wltc4' is not one of .*wltc3b"):
-        run_component("driver", {"cycle": "wltc4"}, 1.0, OUT)
+    with pytest.raises(ValueError, match="cycle = 'wltc4' is not one of .*wltc3b"):
+        cycle_path("wltc4")

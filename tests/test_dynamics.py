@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from cvt_fmu.dynamics import DynamicCVT, DynamicParameters, DynamicsError, OUTPUTS
+from cvt_fmu.dynamics import OUTPUTS, Clamping, DynamicCVT, DynamicParameters
 from cvt_fmu.steady import steady_state
 from cvt_fmu.traction import Quadrature
 from cvt_fmu.variators import FullToroidalVariator, HalfToroidalVariator, PlanetaryVariator
@@ -21,9 +21,16 @@ def models():
     return {name: DynamicCVT(v) for name, v in VARIATORS.items()}
 
 
+def step(model, dt, torque, load_speed, ratio, normal_force=None):
+    inputs = {"input_torque_Nm": torque, "load_speed_rad_s": load_speed, "ratio_command": ratio}
+    if normal_force is not None:
+        inputs["normal_force_command_N"] = normal_force
+    return model.step(dt, inputs)
+
+
 def run(model, seconds, dt, torque, load_speed, ratio, normal_force=None):
     for _ in range(int(round(seconds / dt))):
-        model.step(dt, torque, load_speed, ratio, normal_force)
+        step(model, dt, torque, load_speed, ratio, normal_force)
 
 
 def audit_error(o):
@@ -59,7 +66,7 @@ def test_energy_audit_closes_through_torque_steps_shifts_and_reversal(models):
         t = 0.0
         while t < seconds:
             dt = rng.uniform(1e-4, 2e-2)
-            model.step(dt, torque, W * ratio * 0.98, ratio)
+            step(model, dt, torque, W * ratio * 0.98, ratio)
             t += dt
         o = model.outputs
         assert audit_error(o) < 1e-6
@@ -80,7 +87,7 @@ def test_start_from_rest_and_standstill(models):
     assert o["output_torque_Nm"] > 0.0
     # the load starts to turn: the CVT follows and delivers power
     for k in range(300):
-        model.step(0.01, 20.0, 0.5 * k, 1.0)
+        step(model, 0.01, 20.0, 0.5 * k, 1.0)
     o = model.outputs
     assert o["output_power_W"] > 0.0 and o["input_speed_rad_s"] > 100.0
     assert audit_error(o) < 1e-6
@@ -102,7 +109,7 @@ def test_communication_step_sizes_agree(models, name):
                 dt = min(dt, t_sample - t)
                 torque = t_max if t >= 0.2 else 0.3 * t_max
                 ratio = 1.0 + 0.5 * min(max(t - 1.0, 0.0), 1.0)
-                model.step(dt, torque, W, ratio)
+                step(model, dt, torque, W, ratio)
                 t += dt
             samples.append([model.output(k) for k in ("input_speed_rad_s", "output_torque_Nm", "efficiency")])
         results[label] = np.array(samples)
@@ -117,7 +124,7 @@ def test_actuator_lag_rate_limit_and_saturation(models):
     model = models["half-toroidal"]
     model.reset(W, 1.0)
     p = model.parameters
-    model.step(0.01, 50.0, W, 2.0)
+    step(model, 0.01, 50.0, W, 2.0)
     tilt_target = model.variator.tilt_angle(2.0)
     moved = model.output("tilt_angle_rad")
     # first-order lag (tau = 0.05 s) limited to 1 rad/s
@@ -131,23 +138,25 @@ def test_actuator_lag_rate_limit_and_saturation(models):
 
 def test_clamping_laws():
     v = PlanetaryVariator()
-    cam = DynamicCVT(v, DynamicParameters(clamping="cam", cam_preload_N=500.0, cam_gain_N_per_Nm=60.0,
+    cam = DynamicCVT(v, DynamicParameters(clamping_mode=Clamping.CAM, cam_preload_N=500.0, cam_gain_N_per_Nm=60.0,
                                           normal_force_min_N=400.0, normal_force_max_N=5000.0))
     cam.reset(W, 1.0)
-    cam.step(0.01, 20.0, W, 1.0)
+    step(cam, 0.01, 20.0, W, 1.0)
     assert cam.output("contact_normal_force_N") == pytest.approx(500.0 + 60.0 * 20.0)
     assert cam.output("clamping_force_N") == pytest.approx(4 * 1700.0 * math.sin(math.pi / 4))
-    ext = DynamicCVT(v, DynamicParameters(clamping="external", normal_force_min_N=400.0, normal_force_max_N=5000.0))
+    ext = DynamicCVT(v, DynamicParameters(clamping_mode=Clamping.EXTERNAL, normal_force_min_N=400.0, normal_force_max_N=5000.0))
     ext.reset(W, 1.0)
-    ext.step(0.01, 20.0, W, 1.0, normal_force_N=2500.0)
+    step(ext, 0.01, 20.0, W, 1.0, normal_force=2500.0)
     assert ext.output("contact_normal_force_N") == pytest.approx(2500.0)
     # more clamping, more traction reserve at the same torque
     low = ext.output("traction_safety_factor")
-    ext.step(0.01, 20.0, W, 1.0, normal_force_N=4000.0)
+    step(ext, 0.01, 20.0, W, 1.0, normal_force=4000.0)
     assert ext.output("traction_safety_factor") > low
     state = ext.state.copy()
-    with pytest.raises(DynamicsError, match="normal force input -5 N must be positive"):
-        ext.step(0.01, 20.0, W, 1.0, normal_force_N=-5.0)
+    with pytest.raises(ValueError, match=r"normal_force_command_N = -5 is outside the allowed range"):
+        step(ext, 0.01, 20.0, W, 1.0, normal_force=-5.0)
+    ext.inputs[3] = 0.0  # the kernel's own check, for a caller that writes the inputs directly
+    assert ext.advance(0.01) == 11 and "must be positive" in ext.message
     assert np.array_equal(ext.state, state)  # a rejected step leaves the state unchanged
 
 
@@ -156,8 +165,10 @@ def test_non_finite_inputs_are_rejected(models, bad):
     model = models["planetary"]
     model.reset(W, 1.0)
     state = model.state.copy()
-    with pytest.raises(DynamicsError, match="not finite"):
-        model.step(0.01, bad, W, 1.0)
+    with pytest.raises(ValueError, match="input_torque_Nm = .* is not a finite number"):
+        step(model, 0.01, bad, W, 1.0)
+    model.inputs[0] = bad  # the kernel's own check
+    assert model.advance(0.01) == 10 and "input_torque_Nm" in model.message
     assert np.array_equal(model.state, state)
 
 
@@ -185,7 +196,7 @@ def test_inertias_follow_the_geometry():
 
 
 @pytest.mark.parametrize("kwargs, name", [({"shaft_stiffness_Nm_per_rad": 0.0}, "shaft_stiffness_Nm_per_rad"),
-                                          ({"clamping": "magnetic"}, "clamping"),
+                                          ({"clamping_mode": 7}, "clamping_mode"),
                                           ({"roller_inertia_kg_m2": -1.0}, "roller_inertia_kg_m2"),
                                           ({"max_internal_step_s": 1.0}, "max_internal_step_s")])
 def test_bad_parameters(kwargs, name):
@@ -194,6 +205,6 @@ def test_bad_parameters(kwargs, name):
 
 
 def test_outputs_are_named_and_unique():
-    names = [n for n, _, _ in OUTPUTS]
+    names = [v.name for v in OUTPUTS]
     assert len(set(names)) == len(names)
-    assert all(unit and description for _, unit, description in OUTPUTS)
+    assert all(v.unit and v.description for v in OUTPUTS)

@@ -1,20 +1,19 @@
-"""The engine: map data, fuel rate, optimal operating line, idle control, fuel cut-off, and its FMU."""
+"""The engine: map data, fuel rate, optimal operating line, idle control, fuel cut-off."""
 
 import numpy as np
 import pytest
+from conftest import run_model
 
-from conftest import run_component
-from vehicle.engine import RPM, EngineMap, interp
-from vehicle.master import CoSimulationError
-from vehicle.scenario import SCENARIOS
+from vehicle.clutch import Clutch
+from vehicle.engine import RPM, Engine, EngineMap, interp
 
 OUT = ["engine_torque_Nm", "fuel_rate_g_per_s", "fuel_mass_g", "fuel_energy_J", "engine_work_J", "engine_loss_J",
        "throttle", "fuel_cut", "bsfc_g_per_kWh"]
 
 
 @pytest.fixture(scope="module")
-def engine():
-    return EngineMap.saturn(SCENARIOS / "engines")
+def engine(engine_map):
+    return engine_map
 
 
 def test_map_is_the_measured_data(engine):
@@ -59,40 +58,49 @@ def test_interp_matches_numpy():
         assert interp(x, xs, ys) == pytest.approx(np.interp(x, xs, ys))
 
 
-def test_fmu_full_load_fuel_cut_and_bookkeeping(engine):
+def test_full_load_fuel_cut_and_bookkeeping(engine):
     w = 3000 * RPM
-    r = run_component("engine", {"accelerator_pedal": 1.0, "engine_speed_rad_s": w}, 10.0, OUT, interval=1.0)
-    assert r["c.engine_torque_Nm"][-1] == pytest.approx(engine.full_load_torque(w))
-    assert r["c.fuel_rate_g_per_s"][-1] == pytest.approx(engine.fuel_rate_g_s(w, engine.full_load_torque(w)))
-    assert r["c.fuel_mass_g"][-1] == pytest.approx(10.0 * r["c.fuel_rate_g_per_s"][-1], rel=1e-9)
-    assert r["c.engine_loss_J"][-1] == pytest.approx(r["c.fuel_energy_J"][-1] - r["c.engine_work_J"][-1])
-    assert r["c.fuel_energy_J"][-1] == pytest.approx(r["c.fuel_mass_g"][-1] * 1e-3 * 42.6e6)
+    r = run_model(Engine(engine), {"accelerator_pedal": 1.0, "engine_speed_rad_s": w}, 10.0, OUT, interval=1.0)
+    assert r["engine_torque_Nm"][-1] == pytest.approx(engine.full_load_torque(w))
+    assert r["fuel_rate_g_per_s"][-1] == pytest.approx(engine.fuel_rate_g_s(w, engine.full_load_torque(w)))
+    assert r["fuel_mass_g"][-1] == pytest.approx(10.0 * r["fuel_rate_g_per_s"][-1], rel=1e-9)
+    assert r["engine_loss_J"][-1] == pytest.approx(r["fuel_energy_J"][-1] - r["engine_work_J"][-1])
+    assert r["fuel_energy_J"][-1] == pytest.approx(r["fuel_mass_g"][-1] * 1e-3 * 42.6e6)
     # overrun: pedal released above the cut-off speed burns nothing and drags
-    r = run_component("engine", {"accelerator_pedal": 0.0, "engine_speed_rad_s": w}, 2.0, OUT, interval=1.0)
-    assert r["c.fuel_cut"][-1] == 1.0 and r["c.fuel_rate_g_per_s"][-1] == 0.0
-    assert r["c.engine_torque_Nm"][-1] == pytest.approx(engine.closed_throttle_torque(w))
+    r = run_model(Engine(engine), {"accelerator_pedal": 0.0, "engine_speed_rad_s": w}, 2.0, OUT, interval=1.0)
+    assert r["fuel_cut"][-1] == 1.0 and r["fuel_rate_g_per_s"][-1] == 0.0
+    assert r["engine_torque_Nm"][-1] == pytest.approx(engine.closed_throttle_torque(w))
 
 
-def test_fmu_idle_controller_opens_the_throttle_below_idle():
-    r = run_component("engine", {"accelerator_pedal": 0.0, "engine_speed_rad_s": 700 * RPM}, 2.0, OUT, interval=0.5)
-    assert r["c.throttle"][-1] > r["c.throttle"][1] > 0.0  # proportional, then integral action
-    assert r["c.fuel_cut"][-1] == 0.0 and r["c.engine_torque_Nm"][-1] > 0.0
+def test_idle_controller_opens_the_throttle_below_idle(engine):
+    r = run_model(Engine(engine), {"accelerator_pedal": 0.0, "engine_speed_rad_s": 700 * RPM}, 2.0, OUT, interval=0.5)
+    assert r["throttle"][-1] > r["throttle"][1] > 0.0  # proportional, then integral action
+    assert r["fuel_cut"][-1] == 0.0 and r["engine_torque_Nm"][-1] > 0.0
 
 
-def test_fmu_idles_on_the_flywheel_at_its_idle_speed():
-    from vehicle.build import fmu_path
-    from vehicle.master import Component, System, simulate
+def test_idles_on_the_flywheel_at_its_idle_speed(engine):
+    # the two models exchanging torque and speed as the co-simulation does (Jacobi, one step of delay)
+    eng, clutch = Engine(engine, idle_speed_rpm=850.0), Clutch(initial_engine_speed_rpm=700.0)
+    speeds = []
+    for _ in range(2000):
+        w, t = clutch.outputs["engine_speed_rad_s"], eng.outputs["engine_torque_Nm"]
+        eng.step(0.01, {"engine_speed_rad_s": w})
+        clutch.step(0.01, {"engine_torque_Nm": t})
+        speeds.append(clutch.outputs["engine_speed_rad_s"])
+    assert speeds[-1] == pytest.approx(850 * RPM, rel=2e-3)
+    assert np.ptp(speeds[-500:]) < 0.5  # settled, no limit cycle
+    assert eng.outputs["fuel_rate_g_per_s"] > 0.0
 
-    system = System({"engine": Component(str(fmu_path("engine")), {"idle_speed_rpm": 850.0}),
-                     "clutch": Component(str(fmu_path("clutch")), {"initial_engine_speed_rpm": 700.0})},
-                    [(("engine", "engine_speed_rad_s"), ("clutch", "engine_speed_rad_s")),
-                     (("clutch", "engine_torque_Nm"), ("engine", "engine_torque_Nm"))])
-    r = simulate(system, 20.0, 0.01, ["clutch.engine_speed_rad_s", "engine.fuel_rate_g_per_s"], 0.1)
-    assert r["clutch.engine_speed_rad_s"][-1] == pytest.approx(850 * RPM, rel=2e-3)
-    assert np.ptp(r["clutch.engine_speed_rad_s"][-50:]) < 0.5  # settled, no limit cycle
-    assert r["engine.fuel_rate_g_per_s"][-1] > 0.0
+
+def test_rejects_bad_parameters_by_name(engine):
+    with pytest.raises(ValueError, match=r"idle_speed_rpm = -1 is outside the allowed range \(0, 3000\]"):
+        Engine(engine, idle_speed_rpm=-1.0)
+    with pytest.raises(ValueError, match="unknown parameter.*idle_rpm"):
+        Engine(engine, idle_rpm=800.0)
 
 
-def test_fmu_rejects_bad_parameters_by_name():
-    with pytest.raises(CoSimulationError, match="idle_speed_rpm = -1.0 is outside the allowed range"):
-        run_component("engine", {"idle_speed_rpm": -1.0}, 1.0, ["throttle"])
+def test_map_files_are_checked(tmp_path):
+    bad = tmp_path / "bsfc.csv"
+    bad.write_text("speed_rpm,torque_Nm,bsfc\n1000,10,300\n1000,20,nan\n")
+    with pytest.raises(ValueError, match="bsfc.csv: expected rows of 3 finite numbers"):
+        EngineMap.from_csv(bad, bad)

@@ -7,8 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from cvt_fmu.figures import (FIGURES, LOAD_PARAMETERS, PLANETARY_RATIOS, carbone_sweep, fig_carbone_07,
-                             planetary_sweep, write_figures)
+from cvt_fmu.figures import (
+    FIGURES,
+    LOAD_PARAMETERS,
+    PLANETARY_RATIOS,
+    carbone_sweep,
+    fig_carbone_07,
+    planetary_sweep,
+    write_figures,
+)
 from cvt_fmu.steady import max_input_torque
 from cvt_fmu.variators import FullToroidalVariator, HalfToroidalVariator, PlanetaryVariator
 

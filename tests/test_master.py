@@ -3,12 +3,14 @@
 import pytest
 
 from vehicle.build import fmu_path
-from vehicle.master import CoSimulationError, Component, System, simulate
+from vehicle.master import Component, CoSimulationError, System, simulate
 
 
 def car(brake=0.0, speed=20.0):
+    from vehicle.scenario import cycle_path
+
     return System({"chassis": Component(str(fmu_path("chassis")), {"initial_speed_m_s": speed}),
-                   "driver": Component(str(fmu_path("driver")), {"cycle": "hwfet"})},
+                   "driver": Component(str(fmu_path("driver", cycles=[str(cycle_path("hwfet"))])), {"cycle": "hwfet"})},
                   [(("driver", "vehicle_speed_m_s"), ("chassis", "speed_m_s"))])
 
 
@@ -38,12 +40,12 @@ def test_unknown_component_or_variable_is_a_clear_error():
 def test_a_failing_fmu_raises_with_its_log_and_the_process_goes_on():
     system = car()
     system.components["chassis"].start["mass_kg"] = 0.0
-    with pytest.raises(CoSimulationError, match="chassis: .*mass_kg = 0.0 is outside the allowed range"):
+    with pytest.raises(CoSimulationError, match=r"chassis: setting mass_kg = 0.0 failed: .*mass_kg = 0 is outside the "
+                                                r"allowed range \(0, 100000\]"):
         simulate(system, 1.0, 0.01)
     assert simulate(car(), 0.1, 0.01, ["chassis.speed_m_s"])["chassis.speed_m_s"][-1] > 0  # next run fine
 
 
 def test_many_runs_in_one_process():
-    # pythonfmu frees a script module's globals after a few instances unless the build keeps them (fmu_build)
     for _ in range(12):
         assert simulate(car(), 0.05, 0.01, ["chassis.speed_m_s"])["chassis.speed_m_s"][-1] > 19.0

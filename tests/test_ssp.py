@@ -5,14 +5,14 @@ import zipfile
 import pytest
 from fmpy.ssp.ssd import read_ssd
 
-from vehicle.scenario import SCENARIOS, load_scenario
+from vehicle.scenario import load_scenario
 from vehicle.ssp import write_ssp
 from vehicle.study import build_system, stop_time
 
 
 @pytest.fixture(scope="module")
 def us06_ssp(tmp_path_factory):
-    scenario = load_scenario(SCENARIOS / "midsize_us06.toml")
+    scenario = load_scenario("midsize_us06")
     path = tmp_path_factory.mktemp("ssp") / "us06.ssp"
     return scenario, write_ssp(build_system(scenario, "cvt"), path, stop_time(scenario), scenario.step_s)
 

@@ -97,7 +97,8 @@ def test_carbone_dimensionless_balances(points, case):
         assert op.torque_efficiency == pytest.approx(op.t_out / op.t_in, rel=1e-10)  # eq 24
     t_bl = v.thrust_bearing.torque_Nm(2 * op.normal_force_N * math.cos(t)) / (op.normal_force_N * v.cavity_radius_m)
     assert (cin.traction_coefficient - cout.traction_coefficient) * math.sin(t) + \
-        (cin.spin_coefficient * r1 + cout.spin_coefficient * r3) * math.cos(t) == pytest.approx(t_bl, rel=1e-8, abs=1e-14)  # eq 21
+        (cin.spin_coefficient * r1 + cout.spin_coefficient * r3) * math.cos(t) \
+        == pytest.approx(t_bl, rel=1e-8, abs=1e-14)  # eq 21
 
 
 PLANETARY_CASES = [c for c in CASES if c[0] is PL]

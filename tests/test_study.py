@@ -6,12 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from vehicle.driver import load_cycle
-from vehicle.scenario import SCENARIOS
+from vehicle.scenario import bundled_cycles
 from vehicle.study import tolerance_excess
 
 pytestmark = pytest.mark.slow
-CYCLES = sorted(f.stem for f in (SCENARIOS / "cycles").glob("*.csv"))
+CYCLES = bundled_cycles()
 
 
 @pytest.mark.parametrize("cycle", CYCLES)
@@ -39,8 +38,8 @@ def test_speed_trace_is_followed_within_the_tolerance_where_the_car_can(cycle_ru
     scenario, result, s = cycle_runs[cycle]
     assert s["speed_tolerance"]["time_outside_where_followable_s"] == 0.0
     assert s["speed_error_kmh"]["rms"] < 1.0
-    assert s["distance_km"] == pytest.approx(np.trapezoid(*reversed(load_cycle(SCENARIOS / "cycles" /
-                                                                                 f"{cycle}.csv"))) / 1e3, rel=5e-3)
+    trace = scenario.load_cycle()
+    assert s["distance_km"] == pytest.approx(np.trapezoid(trace.speeds_m_s, trace.times) / 1e3, rel=5e-3)
 
 
 @pytest.mark.parametrize("cycle", CYCLES)

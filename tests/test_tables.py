@@ -3,18 +3,18 @@ import ctypes
 import numpy as np
 import pytest
 
+from cvt_fmu import container, tables
 from cvt_fmu.dynamics import DynamicCVT
 from cvt_fmu.ehl import central_film_thickness
 from cvt_fmu.hertz import hertz_contact
-from cvt_fmu import tables
-from cvt_fmu.tables import TABLE_QUADRATURE, table_file, variator_tables
-from cvt_fmu.traction import contact_traction
+from cvt_fmu.tables import TABLE_QUADRATURE, VariatorTables, table_file, variator_tables
+from cvt_fmu.traction import Quadrature, contact_traction
 from cvt_fmu.variators import FullToroidalVariator, HalfToroidalVariator, PlanetaryVariator
 
 
 def kernel_traction(model, i, tilt, u, c, s):
     out = (ctypes.c_double * 8)()
-    model._lib.cvt_contact_traction(model._model, i, tilt, model.parameters.normal_force_N, u, c, s, out)
+    model._lib.lib.cvt_contact_traction(model._model, i, tilt, model.parameters.normal_force_N, u, c, s, out)
     return list(out)
 
 
@@ -22,7 +22,7 @@ def direct(v, fn, i, tilt, u, c, s, h_min):
     cc = v.contacts(tilt)[i]
     hc = hertz_contact(cc.curvature_x_1_m, cc.curvature_y_1_m, fn * cc.load_share, v.solid.reduced_modulus_Pa)
     h = max(central_film_thickness(hc, u, v.fluid), h_min)
-    r = contact_traction(hc, h, v.fluid, c, s, TABLE_QUADRATURE)
+    r = contact_traction(hc, h, v.fluid, c, s, Quadrature(*TABLE_QUADRATURE))
     return float(r.force_N), float(r.spin_moment_Nm), hc
 
 
@@ -75,6 +75,7 @@ def test_table_symmetries_hold_exactly():
     assert kernel_traction(model, 2, 0.0, 15.0, 0.02, 0.0)[1] == 0.0
 
 
+@pytest.mark.slow
 def test_tables_are_cached_by_their_parameters(tmp_path, monkeypatch):
     monkeypatch.setenv("CVT_FMU_CACHE", str(tmp_path))
     monkeypatch.setattr(tables, "_MEMORY", {})
@@ -86,5 +87,15 @@ def test_tables_are_cached_by_their_parameters(tmp_path, monkeypatch):
     assert table_file(other, [1500.0]) != table_file(v, [1500.0])
     assert table_file(v, [1600.0]) != table_file(v, [1500.0])
     # the planetary contacts do not depend on the tilt: one Hertz node
-    assert all(len(c.tilts) == 1 for c in first.contacts)
-    assert all(len(c.tilts) > 1 for c in variator_tables(HalfToroidalVariator(), [14000.0], workers=2).contacts)
+    assert all(len(c.tilts) == 1 for c in first[0].contacts)
+    assert all(len(c.tilts) > 1 for c in variator_tables(HalfToroidalVariator(), [14000.0], workers=2)[0].contacts)
+    # the file read back is the table computed
+    again = VariatorTables.from_blocks(container.read(tmp_path / table_file(v, [1500.0])))
+    assert np.array_equal(again.contacts[0].table, first[0].contacts[0].table)
+
+
+def test_the_cache_key_follows_the_physics_code(monkeypatch):
+    v = PlanetaryVariator()
+    before = table_file(v, [1500.0])
+    monkeypatch.setattr(tables, "source_hash", lambda *files: "edited-source")
+    assert table_file(v, [1500.0]) != before

@@ -3,8 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from cvt_fmu.variators import (FullToroidalVariator, HalfToroidalVariator, PlanetaryVariator, VARIATORS,
-                               make_variator)
+from cvt_fmu.variators import VARIATORS, FullToroidalVariator, HalfToroidalVariator, PlanetaryVariator, make_variator
 
 ALL = [PlanetaryVariator(), HalfToroidalVariator(), FullToroidalVariator()]
 

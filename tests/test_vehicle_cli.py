@@ -1,4 +1,4 @@
-"""The powertrain subcommands of ``cvt-fmu``: cycle, design-controller, size, ssp."""
+"""The powertrain subcommands of ``cvt-fmu``: build-fmu, scenarios, cycle, design-controller, size, ssp."""
 
 import csv
 import json
@@ -8,12 +8,12 @@ import sys
 import pytest
 
 from vehicle.cli import main
-from vehicle.scenario import SCENARIOS
+from vehicle.scenario import bundled_cycles
 
 
 def short(tmp_path, seconds=30.0):
     path = tmp_path / "short.toml"
-    path.write_text(f'base = "{SCENARIOS / "midsize_wltc3b.toml"}"\n[simulation]\nstop_time_s = {seconds}\n')
+    path.write_text(f'base = "midsize_wltc3b"\n[simulation]\nstop_time_s = {seconds}\n')
     return path
 
 
@@ -36,26 +36,50 @@ def test_cycle_all_cycles_writes_one_row_per_cycle(tmp_path):
     assert main(["cycle", str(short(tmp_path, 20.0)), "-o", str(out), "--all-cycles", "--no-baselines", "--quiet"]) == 0
     with open(out / "summary.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert sorted(r["cycle"] for r in rows) == sorted(f.stem for f in (SCENARIOS / "cycles").glob("*.csv"))
+    assert sorted(r["cycle"] for r in rows) == bundled_cycles()
     assert all((out / "short" / r["cycle"] / "summary.json").exists() for r in rows)
 
 
 def test_design_controller_prints_margins(capsys):
-    assert main(["design-controller", str(SCENARIOS / "midsize_car.toml")]) == 0
+    assert main(["design-controller", "midsize_car"]) == 0
     text = capsys.readouterr().out
     assert "phase margin" in text and "gain margin" in text and "targets met: True" in text
 
 
 def test_size_prints_the_safety_factor(capsys):
-    assert main(["size", str(SCENARIOS / "midsize_car.toml")]) == 0
+    assert main(["size", "midsize_car"]) == 0
     assert "minimum safety factor 1.2" in capsys.readouterr().out
-    assert main(["size", str(SCENARIOS / "midsize_car.toml"), "--required", "2.0"]) == 1
+    assert main(["size", "midsize_car", "--required", "2.0"]) == 1
 
 
 def test_ssp_writes_an_archive(tmp_path, capsys):
     path = tmp_path / "system.ssp"
-    assert main(["ssp", str(SCENARIOS / "midsize_nedc.toml"), "-o", str(path), "--variant", "stepped"]) == 0
+    assert main(["ssp", "midsize_nedc", "-o", str(path), "--variant", "stepped"]) == 0
     assert path.stat().st_size > 10_000
+
+
+def test_build_fmu_of_a_scenario_and_with_settings(tmp_path, capsys):
+    from fmpy import read_model_description
+
+    assert main(["build-fmu", "--scenario", "midsize_car", "-o", str(tmp_path / "cvt.fmu")]) == 0
+    md = read_model_description(str(tmp_path / "cvt.fmu"))
+    starts = {v.name: v.start for v in md.modelVariables}
+    assert starts["rollers_per_cavity"] == "3" and starts["clamping_mode"] == "1"  # the scenario's design
+    assert main(["build-fmu", "--variator", "planetary", "--set", "n_balls=3", "--runtime", "python", "-o",
+                 str(tmp_path / "p.fmu")]) == 0
+    assert {v.name: v.start for v in read_model_description(str(tmp_path / "p.fmu")).modelVariables}["n_balls"] == "3"
+    assert main(["build-fmu", "--variator", "planetary", "--set", "n_balls=99", "-o", str(tmp_path / "x.fmu")]) == 1
+    assert "n_balls = 99 is outside the allowed range" in capsys.readouterr().err
+
+
+def test_scenarios_are_listed_and_run_by_name_from_any_folder(tmp_path, monkeypatch, capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert "midsize_udds" in out and "wltc3b" in out
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "short.toml").write_text('base = "midsize_udds"\n[simulation]\nstop_time_s = 10\n')
+    assert main(["cycle", "short.toml", "-o", "out", "--no-baselines", "--quiet"]) == 0
+    assert (tmp_path / "out" / "summary.json").exists()
 
 
 def test_bad_scenario_exits_1_with_the_reason(tmp_path):

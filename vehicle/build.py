@@ -1,86 +1,87 @@
-"""Build the powertrain FMUs (and the CVT FMU) and keep them in a cache keyed by the project's source."""
+"""The FMUs of the powertrain: each component (a plain class of vehicle/) as a Python-runtime FMU and the CVT
+(native by default), built by the one FMU builder (cvt_fmu.fmi.build) and kept in a cache keyed on the content of
+the code and of the data they carry."""
+
+from __future__ import annotations
 
 import hashlib
 import html
+import json
+import logging
 import os
 import sys
 from pathlib import Path
 
-from cvt_fmu import __version__
-from cvt_fmu.fmu_build import build_fmu, build_slave_fmu, runtime_name
-from cvt_fmu.tables import cache_dir
+from cvt_fmu import csources
+from cvt_fmu.cache import cache_dir
+from cvt_fmu.fmi.build import FmuSpec, build_fmu
+from cvt_fmu.fmu import cvt_fmu_spec
 
-from .chassis import ChassisSlave
-from .clutch import ClutchSlave
-from .controller import RatioControllerSlave
-from .driver import DriverSlave
-from .engine import EngineSlave
-from .fmi import variable_units
-from .scenario import SCENARIOS
-from .transmission import TransmissionSlave
+from .chassis import Chassis
+from .clutch import Clutch
+from .controller import RatioController
+from .driver import Driver
+from .engine import ENGINE_MAP_FILES, Engine
+from .transmission import Transmission
 
-__all__ = ["COMPONENTS", "build_component_fmu", "fmu_path"]
+__all__ = ["COMPONENTS", "component_spec", "fmu_path", "code_hash"]
 
-# kind: (slave class, FMU class name, resource folders)
+# kind -> (class, model identifier)
 COMPONENTS = {
-    "engine": (EngineSlave, "CvtfmuEngine", ("engines",)),
-    "clutch": (ClutchSlave, "CvtfmuClutch", ()),
-    "chassis": (ChassisSlave, "CvtfmuChassis", ()),
-    "driver": (DriverSlave, "CvtfmuDriver", ("cycles",)),
-    "controller": (RatioControllerSlave, "CvtfmuRatioController", ("engines",)),
-    "transmission": (TransmissionSlave, "CvtfmuTransmission", ()),
+    "engine": (Engine, "CvtfmuEngine"),
+    "clutch": (Clutch, "CvtfmuClutch"),
+    "chassis": (Chassis, "CvtfmuChassis"),
+    "driver": (Driver, "CvtfmuDriver"),
+    "controller": (RatioController, "CvtfmuRatioController"),
+    "transmission": (Transmission, "CvtfmuTransmission"),
 }
+log = logging.getLogger("cvt_fmu")
+_HOST = ("<p>A Python 3.11 interpreter with numpy: the host's, when it runs in Python (FMPy, libcosimpy), or the one "
+         "the FMU was built with, which its binary loads when the host has none (a C host; $CVT_FMU_LIBPYTHON "
+         "overrides the path). Linux x86-64. Everything else is in resources/.</p>")
 
 
-def _rows(items):
-    """HTML table rows: name, unit, description (PARAMETERS and INPUTS rows have a default too)."""
-    return "".join(f"<tr><td>{html.escape(i[0])}</td><td>{html.escape(i[-2])}</td><td>{html.escape(i[-1])}</td></tr>"
-                   for i in items)
+def component_spec(kind: str, engine_map: tuple = (), cycles: tuple = ()) -> FmuSpec:
+    """The FMU of a powertrain component; ``engine_map`` (BSFC and full-load CSV) for the engine and the controller,
+    ``cycles`` (CSV files) for the driver."""
+    if kind not in COMPONENTS:
+        raise ValueError(f"component = {kind!r} is not one of {', '.join(COMPONENTS)}")
+    cls, identifier = COMPONENTS[kind]
+    resources = {}
+    if kind in ("engine", "controller"):
+        resources.update({f"engine_map/{name}": Path(f) for name, f in zip(ENGINE_MAP_FILES, engine_map)})
+    if kind == "driver":
+        resources.update({f"cycles/{Path(f).name}": Path(f) for f in cycles})
+    about = f"<pre>{html.escape(sys.modules[cls.__module__].__doc__ or '')}</pre>"
+    return FmuSpec(model_name=f"cvt-fmu {kind}", model_identifier=identifier, description=cls.description,
+                   interface=cls.interface, runtime="python",
+                   config={"py.factory": f"{cls.__module__}:{cls.__name__}.from_fmu"}, resources=resources,
+                   packages=("cvt_fmu", "vehicle"), documentation={"about": about, "host": _HOST})
 
 
-def _documentation(cls):
-    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{cls.__name__}</title></head><body>"
-            f"<h1>{html.escape(cls.description)} (cvt-fmu {__version__})</h1>"
-            "<p>Host: a Python 3.11 interpreter with numpy (pythonfmu runs the model in the host's interpreter; a C "
-            "host must preload libpython). Everything else is in resources/.</p>"
-            f"<pre>{html.escape(sys.modules[cls.__module__].__doc__ or '')}</pre>"
-            f"<h2>Parameters</h2><table border='1'>{_rows(cls.PARAMETERS)}</table>"
-            f"<h2>Inputs</h2><table border='1'>{_rows(cls.INPUTS)}</table>"
-            f"<h2>Outputs</h2><table border='1'>{_rows(cls.OUTPUTS)}</table></body></html>")
+def code_hash() -> str:
+    """Hash of everything an FMU is built from in this project: Python, C and templates."""
+    root = csources.ROOT.parent
+    h = hashlib.sha256()
+    for pattern in ("cvt_fmu/**/*.py", "cvt_fmu/**/*.c", "cvt_fmu/**/*.h", "cvt_fmu/fmi/templates/*", "vehicle/*.py"):
+        for f in sorted(root.glob(pattern)):
+            h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()[:16]
 
 
-def build_component_fmu(kind, path):
-    """Build the FMU of a powertrain component ('engine', 'clutch', 'chassis', 'driver', 'controller',
-    'transmission') at ``path``."""
-    cls, fmu_class, folders = COMPONENTS[kind]
-    package = runtime_name("vehicle")
-    script = (f'"""FMU entry point of the {kind} (generated by cvt-fmu {__version__})."""\n'
-              f"from {package}.{cls.__module__.split('.')[-1]} import {cls.__name__}\n\n\n"
-              f"class {fmu_class}({cls.__name__}):\n    pass\n")
-    resources = {f: sorted((SCENARIOS / f).glob("*.csv")) for f in folders}
-    return build_slave_fmu(path, f"cvtfmu_{kind}", script, variable_units(cls), _documentation(cls),
-                           packages=["vehicle"], resources=resources)
-
-
-def _source_hash():
-    root = Path(__file__).parent.parent
-    digest = hashlib.sha256()
-    for f in sorted([*root.glob("vehicle/*.py"), *root.glob("cvt_fmu/*.py"), *root.glob("cvt_fmu/_kernel/*.c"),
-                     *root.glob("scenarios/*/*.csv")]):
-        digest.update(f.read_bytes())
-    return digest.hexdigest()[:12]
-
-
-def fmu_path(kind):
-    """Path of a built FMU in the cache ('cvt-<variator>' or a component kind), built if missing."""
-    folder = cache_dir() / "fmus" / f"{__version__}-{_source_hash()}"
-    path = folder / f"{kind}.fmu"
+def fmu_path(kind: str, **design) -> Path:
+    """The built FMU in the cache, built if missing: a component kind (``engine_map``, ``cycles`` as for
+    :func:`component_spec`) or 'cvt' (``variator``, ``values``, ``runtime`` as for
+    :func:`cvt_fmu.fmu.cvt_fmu_spec`)."""
+    data = {k: [Path(f).read_bytes().hex() if isinstance(f, (str, Path)) and Path(f).is_file() else f
+                for f in v] if isinstance(v, (list, tuple)) else v for k, v in design.items()}
+    key = hashlib.sha256(json.dumps([kind, code_hash(), data], sort_keys=True, default=str).encode()).hexdigest()[:16]
+    path = cache_dir() / "fmus" / f"{kind}-{key}.fmu"
     if not path.exists():
-        folder.mkdir(parents=True, exist_ok=True)
-        tmp = folder / f"{kind}.{os.getpid()}.fmu"
-        if kind.startswith("cvt-"):
-            build_fmu(kind[4:], tmp)
-        else:
-            build_component_fmu(kind, tmp)
-        tmp.replace(path)
+        log.info("building the %s FMU (cached in %s)", kind, path.parent)
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.fmu")
+        spec = cvt_fmu_spec(design["variator"], design.get("values"), design.get("runtime", "native")) \
+            if kind == "cvt" else component_spec(kind, **design)
+        build_fmu(spec, tmp)
+        os.replace(tmp, path)
     return path

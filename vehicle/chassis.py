@@ -9,69 +9,78 @@ Default road load: the 2012 Ford Fusion of FASTSim (1644 kg, Cd 0.393, 2.12 m^2,
 4 x 0.82 kg m^2).
 """
 
+from __future__ import annotations
+
 import math
 
-from .fmi import ComponentSlave
+from cvt_fmu.schema import Input, Interface, Output, Parameter
 
-__all__ = ["ChassisSlave"]
+from .component import Component
+
+__all__ = ["Chassis"]
 
 
-class ChassisSlave(ComponentSlave):
-    """Vehicle FMU: drive torque at the final-drive input and brake command in; speeds and road-load energies out."""
+class Chassis(Component):
+    """Vehicle: drive torque at the final-drive input and brake command in; speeds and road-load energies out."""
 
     description = "Longitudinal vehicle with final drive and friction brakes"
-    PARAMETERS = (
-        ("mass_kg", 1644.2724500334996, "kg", "Test mass"),
-        ("drag_coefficient", 0.393, "1", "Aerodynamic drag coefficient"),
-        ("frontal_area_m2", 2.12, "m2", "Frontal area"),
-        ("rolling_resistance", 0.007, "1", "Rolling resistance coefficient"),
-        ("wheel_radius_m", 0.326, "m", "Rolling radius of the wheels"),
-        ("wheel_inertia_kg_m2", 4 * 0.82, "kg.m2", "Rotating inertia of all wheels"),
-        ("final_drive_ratio", 5.5, "1", "Final drive reduction (input speed over wheel speed)"),
-        ("final_drive_efficiency", 0.97, "1", "Final drive efficiency"),
-        ("grade_rad", 0.0, "rad", "Road grade angle"),
-        ("max_brake_force_N", 16000.0, "N", "Brake force at full brake command"),
-        ("air_density_kg_m3", 1.2, "kg/m3", "Air density"),
-        ("gravity_m_s2", 9.80665, "m/s2", "Gravitational acceleration"),
-        ("initial_speed_m_s", 0.0, "m/s", "Speed at the start"),
-    )
-    INPUTS = (
-        ("drive_torque_Nm", 0.0, "N.m", "Torque at the final-drive input (the transmission's output torque)"),
-        ("brake_command", 0.0, "1", "Brake command, 0 to 1"),
-    )
-    OUTPUTS = (
-        ("speed_m_s", "m/s", "Vehicle speed"),
-        ("speed_kmh", "km/h", "Vehicle speed"),
-        ("final_drive_speed_rad_s", "rad/s", "Speed of the final-drive input (the transmission's load speed)"),
-        ("acceleration_m_s2", "m/s2", "Acceleration over the last step"),
-        ("distance_m", "m", "Distance travelled"),
-        ("energy_drive_J", "J", "Cumulative work of the drive torque at the final-drive input"),
-        ("energy_final_drive_J", "J", "Cumulative final-drive loss"),
-        ("energy_aero_J", "J", "Cumulative aerodynamic drag work"),
-        ("energy_rolling_J", "J", "Cumulative rolling resistance work"),
-        ("energy_brake_J", "J", "Cumulative friction brake work"),
-        ("energy_grade_J", "J", "Potential energy gained on the grade"),
-        ("energy_kinetic_J", "J", "Kinetic energy (translation and wheels)"),
-        ("energy_tractive_J", "J", "Cumulative net tractive work at the wheels (inertia, drag, rolling, grade)"),
-        ("energy_tractive_positive_J", "J", "Cumulative positive tractive work at the wheels"),
+    interface = Interface(
+        parameters=(
+            Parameter("mass_kg", 1644.2724500334996, "kg", "Test mass", min=0.0, max=1e5, min_open=True),
+            Parameter("drag_coefficient", 0.393, "1", "Drag coefficient Cd of the body", min=0.0, max=5.0),
+            Parameter("frontal_area_m2", 2.12, "m2", "Frontal area for the aerodynamic drag", min=0.0, max=50.0),
+            Parameter("rolling_resistance", 0.007, "1", "Coefficient Crr of the tyres' rolling resistance", min=0.0, max=0.5),
+            Parameter("wheel_radius_m", 0.326, "m", "Rolling radius of the wheels", min=0.0, max=5.0, min_open=True),
+            Parameter("wheel_inertia_kg_m2", 4 * 0.82, "kg.m2", "Rotating inertia of all wheels", min=0.0,
+                      max=1e4),
+            Parameter("final_drive_ratio", 5.5, "1", "Final drive reduction (input speed over wheel speed)", min=0.0,
+                      max=100.0, min_open=True),
+            Parameter("final_drive_efficiency", 0.97, "1", "Efficiency of the final drive, applied on the power's way",
+                      min=0.0, max=1.0,
+                      min_open=True),
+            Parameter("grade_rad", 0.0, "rad", "Angle of the road grade (positive uphill)", min=-0.5, max=0.5),
+            Parameter("max_brake_force_N", 16000.0, "N", "Brake force at full brake command", min=0.0, max=1e6),
+            Parameter("air_density_kg_m3", 1.2, "kg/m3", "Density of the air for the aerodynamic drag", min=0.0, max=10.0),
+            Parameter("gravity_m_s2", 9.80665, "m/s2", "Acceleration of gravity (standard 9.80665 m/s2)", min=0.0, max=100.0,
+                      min_open=True),
+            Parameter("initial_speed_m_s", 0.0, "m/s", "Vehicle speed at the start", min=-100.0, max=200.0),
+        ),
+        inputs=(
+            Input("drive_torque_Nm", 0.0, "N.m", "Torque at the final-drive input (the transmission's output torque)",
+                  min=-1e5, max=1e5),
+            Input("brake_command", 0.0, "1", "Brake command, 0 to 1 (clipped)", min=-1e3, max=1e3),
+        ),
+        outputs=(
+            Output("speed_m_s", "m/s", "Speed of the vehicle"),
+            Output("speed_kmh", "km/h", "Speed of the vehicle in km/h"),
+            Output("final_drive_speed_rad_s", "rad/s", "Speed of the final-drive input (the transmission's load "
+                   "speed)"),
+            Output("acceleration_m_s2", "m/s2", "Acceleration over the last step"),
+            Output("distance_m", "m", "Distance travelled since the start"),
+            Output("energy_drive_J", "J", "Cumulative work of the drive torque at the final-drive input"),
+            Output("energy_final_drive_J", "J", "Cumulative final-drive loss"),
+            Output("energy_aero_J", "J", "Cumulative aerodynamic drag work"),
+            Output("energy_rolling_J", "J", "Cumulative rolling resistance work"),
+            Output("energy_brake_J", "J", "Cumulative friction brake work"),
+            Output("energy_grade_J", "J", "Potential energy gained on the grade"),
+            Output("energy_kinetic_J", "J", "Kinetic energy (translation and wheels)"),
+            Output("energy_tractive_J", "J", "Cumulative net tractive work at the wheels (inertia, drag, rolling, "
+                   "grade)"),
+            Output("energy_tractive_positive_J", "J", "Cumulative positive tractive work at the wheels"),
+        ),
     )
 
-    def setup(self):
+    def _start(self):
         p = self.p
-        for name in ("mass_kg", "wheel_radius_m", "final_drive_ratio", "gravity_m_s2"):
-            self.require(name)
-        self.require("final_drive_efficiency", 0.0, 1.0)
         self.m_eff = p["mass_kg"] + p["wheel_inertia_kg_m2"] / p["wheel_radius_m"] ** 2
         self.x = {"v": p["initial_speed_m_s"], "dist": 0.0, "a": 0.0, "drive": 0.0, "fd": 0.0, "aero": 0.0,
                   "roll": 0.0, "brake": 0.0, "grade": 0.0, "tractive": 0.0, "tractive_pos": 0.0}
         self.x["kin0"] = 0.5 * self.m_eff * self.x["v"] ** 2
         self._outputs()
 
-    def step(self, time, dt):
-        if dt <= 0.0:
-            return
+    def _advance(self, dt):
         p, x = self.p, self.x
-        torque, brake = self.u[0], min(max(self.u[1], 0.0), 1.0)
+        torque, brake = self.inputs["drive_torque_Nm"], min(max(self.inputs["brake_command"], 0.0), 1.0)
         v, r, i, eta = x["v"], p["wheel_radius_m"], p["final_drive_ratio"], p["final_drive_efficiency"]
         w_fd = v / r * i
         f_drive = torque * i / r * (eta if torque * w_fd >= 0.0 else 1.0 / eta)
@@ -106,6 +115,9 @@ class ChassisSlave(ComponentSlave):
     def _outputs(self):
         x, p = self.x, self.p
         v = x["v"]
-        kin = 0.5 * self.m_eff * v * v
-        self.y[:] = (v, v * 3.6, v / p["wheel_radius_m"] * p["final_drive_ratio"], x["a"], x["dist"], x["drive"],
-                     x["fd"], x["aero"], x["roll"], x["brake"], x["grade"], kin, x["tractive"], x["tractive_pos"])
+        self.outputs.update(
+            speed_m_s=v, speed_kmh=v * 3.6, final_drive_speed_rad_s=v / p["wheel_radius_m"] * p["final_drive_ratio"],
+            acceleration_m_s2=x["a"], distance_m=x["dist"], energy_drive_J=x["drive"], energy_final_drive_J=x["fd"],
+            energy_aero_J=x["aero"], energy_rolling_J=x["roll"], energy_brake_J=x["brake"], energy_grade_J=x["grade"],
+            energy_kinetic_J=0.5 * self.m_eff * v * v, energy_tractive_J=x["tractive"],
+            energy_tractive_positive_J=x["tractive_pos"])

@@ -1,35 +1,75 @@
-"""The ``cvt-fmu`` command: the CVT's subcommands (cvt_fmu.cli) plus the powertrain's.
+"""The ``cvt-fmu`` command: the CVT's subcommands (cvt_fmu.cli) plus the FMU builds and the powertrain's.
 
-``cycle`` (drive-cycle fuel study), ``design-controller`` (python-control design and margins), ``size``
-(traction sizing against the engine's full load) and ``ssp`` (the system as an SSP archive). Each only calls
-library functions.
+``build-fmu`` (the CVT as a native or Python-runtime FMU), ``scenarios`` (the bundled scenarios), ``cycle``
+(drive-cycle fuel study), ``design-controller`` (python-control design and margins), ``size`` (traction sizing
+against the engine's full load) and ``ssp`` (the system as an SSP archive). Each only calls library functions.
 """
+
+from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import sys
 from pathlib import Path
 
-from cvt_fmu.cli import add_subcommands
-from cvt_fmu.steady import TractionLimitError
+from cvt_fmu.cli import add_subcommands, parse_settings, run
+from cvt_fmu.fmi.build import PLATFORMS
+from cvt_fmu.fmu import RUNTIMES
+from cvt_fmu.variators import VARIATORS
 
 __all__ = ["main", "build_parser"]
 
 
+def _design(args):
+    """(variator, parameter values) of --variator, --scenario and --set."""
+    values = {}
+    variator = args.variator
+    if args.scenario:
+        from .scenario import load_scenario
+
+        scenario = load_scenario(args.scenario)
+        variator, values = variator or scenario.variator, scenario.cvt_parameters
+    values.update(parse_settings(args.set))
+    if variator is None:
+        raise ValueError("give --variator or --scenario")
+    return variator, values
+
+
+def _cmd_build_fmu(args):
+    from cvt_fmu.fmu import build_cvt_fmu
+
+    print(build_cvt_fmu(args.output, *_design(args), args.runtime, tuple(args.platform) if args.platform else None))
+
+
+def _cmd_crosscheck(args):
+    from cvt_fmu.crosscheck import write_cross_check
+
+    print(write_cross_check(args.output, *_design(args)))
+
+
+def _cmd_scenarios(args):
+    from .scenario import bundled, bundled_cycles, bundled_scenarios, load_scenario
+
+    print(f"bundled scenarios ({bundled()}):")
+    for name in bundled_scenarios():
+        s = load_scenario(name)
+        print(f"  {name:30s} {s.name} on {s.cycle}")
+    print(f"bundled cycles: {', '.join(bundled_cycles())}")
+
+
 def _cmd_cycle(args):
-    from .scenario import SCENARIOS, load_scenario
+    from .scenario import bundled_cycles, load_scenario
     from .study import run_study
 
     out = Path(args.output)
     runs = []
-    for path in args.scenario:
-        scenario = load_scenario(path)
+    for reference in args.scenario:
+        scenario = load_scenario(reference)
+        stem = Path(reference).stem
         if args.all_cycles:
-            for cycle in sorted(f.stem for f in (SCENARIOS / "cycles").glob("*.csv")):
-                runs.append((dataclasses.replace(scenario, cycle=cycle), out / Path(path).stem / cycle))
+            runs += [(scenario.with_cycle(c), out / stem / c) for c in bundled_cycles()]
         else:
-            runs.append((scenario, out if len(args.scenario) == 1 else out / Path(path).stem))
+            runs.append((scenario, out if len(args.scenario) == 1 else out / stem))
     rows = []
     for scenario, folder in runs:
         summary = run_study(scenario, folder, baselines=not args.no_baselines, progress=not args.quiet)
@@ -45,6 +85,8 @@ def _cmd_cycle(args):
         print(f"{scenario.name} / {scenario.cycle}: {cvt['fuel_L_per_100km']:.3f} L/100 km, "
               f"{cvt['co2_g_per_km']:.1f} g CO2/km, CVT efficiency {100 * cvt['cvt_mean_efficiency']:.2f} %"
               + (f"; fuel effect of the CVT: {effects}" if effects else "") + f"  -> {folder}")
+        for warning in summary["warnings"]:
+            print(f"cvt-fmu cycle: warning: {scenario.name} / {scenario.cycle}: {warning}", file=sys.stderr)
     if len(runs) > 1:
         out.mkdir(parents=True, exist_ok=True)
         with open(out / "summary.csv", "w", newline="") as fh:
@@ -67,10 +109,11 @@ def _cmd_design_controller(args):
 def _cmd_size(args):
     from .scenario import load_scenario
     from .sizing import size_check
-    from .study import cvt_design, engine_map
+    from .study import cvt_design
 
     scenario = load_scenario(args.scenario)
-    result = size_check(*cvt_design(scenario), engine_map(scenario), required=args.required)
+    variator, dynamic, _ = cvt_design(scenario)
+    result = size_check(variator, dynamic, scenario.engine_map(), required=args.required)
     print(result.report())
     if not result.ok:
         raise ValueError(f"traction safety factor {result.min_safety_factor:.3f} is below {args.required}")
@@ -93,26 +136,50 @@ def build_parser():
                                      "and its drive-cycle powertrain")
     sub = parser.add_subparsers(dest="command", required=True)
     add_subcommands(sub)
+    scenario_help = "a scenario file, or the name of a bundled one (cvt-fmu scenarios)"
+
+    p = sub.add_parser("build-fmu", help="build the dynamic CVT as an FMI 2.0 co-simulation FMU")
+    p.add_argument("--variator", choices=tuple(VARIATORS), help="the variator (default: the scenario's)")
+    p.add_argument("--scenario", metavar="SCENARIO", help=f"take the variator and the [cvt] parameters from {scenario_help}")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="a CVT parameter, e.g. --set rollers_per_cavity=3 (repeatable); structural ones are fixed "
+                        "in a native FMU")
+    p.add_argument("--runtime", choices=RUNTIMES, default="native",
+                   help="native (default: C only, any FMI host, no Python) or python (the model in Python)")
+    p.add_argument("--platform", action="append", choices=tuple(PLATFORMS),
+                   help="binaries to include (default: linux64, and win64 and darwin64 when ziglang is installed)")
+    p.add_argument("-o", "--output", required=True, metavar="PATH.fmu")
+    p.set_defaults(func=_cmd_build_fmu)
+
+    p = sub.add_parser("crosscheck", help="FMI cross-check files of a native CVT FMU (FMU, inputs, reference, options)")
+    p.add_argument("--variator", choices=tuple(VARIATORS), help="the variator (default: the scenario's)")
+    p.add_argument("--scenario", metavar="SCENARIO", help=f"take the variator and the [cvt] parameters from {scenario_help}")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a CVT parameter (repeatable)")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="the root of the cross-check folder tree")
+    p.set_defaults(func=_cmd_crosscheck)
+
+    p = sub.add_parser("scenarios", help="list the bundled scenarios and cycles")
+    p.set_defaults(func=_cmd_scenarios)
 
     p = sub.add_parser("cycle", help="drive-cycle fuel study (CVT, ideal CVT and 6-speed automatic)")
-    p.add_argument("scenario", nargs="+", metavar="SCENARIO.toml")
+    p.add_argument("scenario", nargs="+", metavar="SCENARIO", help=scenario_help)
     p.add_argument("-o", "--output", required=True, metavar="DIR")
-    p.add_argument("--all-cycles", action="store_true", help="run each scenario on every cycle in scenarios/cycles")
+    p.add_argument("--all-cycles", action="store_true", help="run each scenario on every bundled cycle")
     p.add_argument("--no-baselines", action="store_true", help="only the traction CVT")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_cycle)
 
     p = sub.add_parser("design-controller", help="design the ratio controller (python-control) and print margins")
-    p.add_argument("scenario", metavar="SCENARIO.toml")
+    p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
     p.set_defaults(func=_cmd_design_controller)
 
     p = sub.add_parser("size", help="traction safety factor of the scenario's CVT at the engine's full load")
-    p.add_argument("scenario", metavar="SCENARIO.toml")
+    p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
     p.add_argument("--required", type=float, default=1.2, help="required safety factor (default %(default)s)")
     p.set_defaults(func=_cmd_size)
 
     p = sub.add_parser("ssp", help="write the scenario's co-simulation as an SSP archive")
-    p.add_argument("scenario", metavar="SCENARIO.toml")
+    p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
     p.add_argument("-o", "--output", required=True, metavar="PATH.ssp")
     p.add_argument("--variant", default="cvt", choices=("cvt", "ideal_cvt", "stepped"))
     p.set_defaults(func=_cmd_ssp)
@@ -121,13 +188,7 @@ def build_parser():
 
 def main(argv=None):
     """Entry point; returns the exit status (0 ok, 1 bad input or failure, 2 usage error)."""
-    args = build_parser().parse_args(argv)
-    try:
-        args.func(args)
-    except (ValueError, TractionLimitError, RuntimeError) as err:  # CoSimulationError is a RuntimeError
-        print(f"cvt-fmu {args.command}: error: {err}", file=sys.stderr)
-        return 1
-    return 0
+    return run(build_parser(), argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -27,17 +27,21 @@ plant held by a zero-order hold; one step of delay between the controller FMU an
 is reported.
 """
 
+from __future__ import annotations
+
+import dataclasses
 import math
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .engine import RPM, EngineMap, interp
-from .fmi import ComponentSlave
+from cvt_fmu.schema import Input, Interface, Output, Parameter
 
-__all__ = ["RatioControllerSlave", "ControllerDesign", "design_ratio_controller", "plant"]
+from .component import Component
+from .engine import RPM, EngineMap, interp
+
+__all__ = ["RatioController", "ControllerDesign", "design_ratio_controller", "plant"]
 
 
 def plant(engine_inertia_kg_m2, damper_stiffness_Nm_per_rad, damper_damping_Nms_per_rad, actuator_time_constant_s,
@@ -128,9 +132,9 @@ def design_ratio_controller(engine_map, sample_time_s, *, engine_inertia_kg_m2=0
     for slope in slopes:
         for loop in (pi * plant(*args, slope),
                      pi_d * control.sample_system(plant(*args, slope), sample_time_s, method="zoh") * delay):
-            with warnings.catch_warnings():  # python-control notes when it re-checks with its FRD method
-                warnings.simplefilter("ignore", UserWarning)
-                gm, pm, *_ = control.stability_margins(loop)
+            # discrete loops by their frequency response (python-control's polynomial method is ill-conditioned
+            # for them at this sample time)
+            gm, pm, *_ = control.stability_margins(loop, method="frd" if loop.isdtime(strict=True) else "best")
             pms.append(pm)
             gms.append(20 * math.log10(gm) if math.isfinite(gm) else math.inf)
             bws.append(_bandwidth(control.feedback(loop, 1)))
@@ -141,42 +145,66 @@ def design_ratio_controller(engine_map, sample_time_s, *, engine_inertia_kg_m2=0
                             slopes, dict(zip(("J_e", "k_damper", "d_damper", "tau_actuator"), args)))
 
 
-class RatioControllerSlave(ComponentSlave):
-    """Controller FMU: pedal, engine speed and CVT output speed in; engine throttle and ratio command out."""
+class RatioController(Component):
+    """Controller: pedal, engine speed and CVT output speed in; engine throttle and ratio command out.
+
+    Parameters
+    ----------
+    engine_map : EngineMap
+        The engine's map: its optimal operating line and torque curves (the same data as the engine's).
+    **parameters
+        See ``RatioController.interface``.
+    """
 
     description = "CVT powertrain controller: power demand, optimal operating line, throttle and discrete PI ratio"
-    PARAMETERS = (
-        ("controller_a", 1.0, "1", "Discrete PI state matrix A"),
-        ("controller_b", 0.01, "1", "Discrete PI input matrix B"),
-        ("controller_c", 0.2, "1", "Discrete PI output matrix C"),
-        ("controller_d", 0.2, "1", "Discrete PI feedthrough D"),
-        ("min_engine_speed_rpm", 1200.0, "rpm", "Lowest target engine speed"),
-        ("max_engine_speed_rpm", 4500.0, "rpm", "Highest target engine speed"),
-        ("ratio_min", 0.5, "1", "Smallest ratio command (output over input speed)"),
-        ("ratio_max", 2.0, "1", "Largest ratio command"),
-        ("target_filter_time_s", 0.5, "s", "Time constant smoothing the target engine speed"),
-        ("displacement_L", 1.9, "L", "Engine displacement for its closed-throttle torque"),
-    )
-    INPUTS = (
-        ("accelerator_pedal", 0.0, "1", "Accelerator pedal, 0 to 1 (the driver's power demand)"),
-        ("engine_speed_rad_s", 0.0, "rad/s", "Engine speed"),
-        ("output_speed_rad_s", 0.0, "rad/s", "Speed of the CVT output (its load side)"),
-    )
-    OUTPUTS = (
-        ("ratio_command", "1", "Commanded ideal speed ratio (output over input)"),
-        ("throttle", "1", "Engine throttle command, 0 to 1 (the engine FMU's accelerator input)"),
-        ("target_engine_speed_rad_s", "rad/s", "Target engine speed from the optimal operating line"),
-        ("requested_power_W", "W", "Engine power the pedal asks for"),
-        ("speed_error", "1", "Relative engine speed error (target - actual) / target"),
+    interface = Interface(
+        parameters=(
+            Parameter("controller_a", 1.0, "1", "Discrete PI state matrix A", min=-1e6, max=1e6),
+            Parameter("controller_b", 0.01, "1", "Discrete PI input matrix B", min=-1e6, max=1e6),
+            Parameter("controller_c", 0.2, "1", "Discrete PI output matrix C", min=-1e6, max=1e6),
+            Parameter("controller_d", 0.2, "1", "Discrete PI feedthrough D", min=-1e6, max=1e6),
+            Parameter("min_engine_speed_rpm", 1200.0, "rpm", "Lowest target engine speed", min=0.0, max=20000.0,
+                      min_open=True),
+            Parameter("max_engine_speed_rpm", 4500.0, "rpm", "Highest target engine speed", min=0.0, max=20000.0,
+                      min_open=True),
+            Parameter("ratio_min", 0.5, "1", "Smallest ratio command (output over input speed)", min=0.0, max=100.0,
+                      min_open=True),
+            Parameter("ratio_max", 2.0, "1", "Largest ratio command", min=0.0, max=100.0, min_open=True),
+            Parameter("target_filter_time_s", 0.5, "s", "Time constant smoothing the target engine speed", min=0.0,
+                      max=100.0),
+            Parameter("displacement_L", 1.9, "L", "Engine displacement for its closed-throttle torque", min=0.0,
+                      max=20.0, min_open=True),
+        ),
+        inputs=(
+            Input("accelerator_pedal", 0.0, "1", "Accelerator pedal, 0 to 1 (the driver's power demand; clipped)",
+                  min=-1e3, max=1e3),
+            Input("engine_speed_rad_s", 0.0, "rad/s", "Speed of the engine", min=-1e4, max=1e4),
+            Input("output_speed_rad_s", 0.0, "rad/s", "Speed of the CVT output (its load side)", min=-1e4, max=1e4),
+        ),
+        outputs=(
+            Output("ratio_command", "1", "Commanded ideal speed ratio (output over input)"),
+            Output("throttle", "1", "Engine throttle command, 0 to 1 (the engine's accelerator input)"),
+            Output("target_engine_speed_rad_s", "rad/s", "Target engine speed from the optimal operating line"),
+            Output("requested_power_W", "W", "Engine power the pedal asks for"),
+            Output("speed_error", "1", "Relative engine speed error (target - actual) / target"),
+        ),
     )
 
-    def setup(self):
-        self.map = EngineMap.saturn(Path(self.resources) / "engines", self.p["displacement_L"])
+    def __init__(self, engine_map: EngineMap, **parameters):
+        self.map_source = engine_map
+        super().__init__(**parameters)
+
+    @classmethod
+    def from_fmu(cls, parameters: dict, resources: Path) -> RatioController:
+        return cls(EngineMap.from_dir(resources / "engine_map"), **parameters)
+
+    def _start(self):
         p = self.p
-        if not 0 < p["ratio_min"] < p["ratio_max"]:
-            raise ValueError(f"ratio_min = {p['ratio_min']} must be positive and below ratio_max = {p['ratio_max']}")
-        if not 0 < p["min_engine_speed_rpm"] < p["max_engine_speed_rpm"]:
-            raise ValueError(f"min_engine_speed_rpm = {p['min_engine_speed_rpm']} must be positive and below "
+        self.map = dataclasses.replace(self.map_source, displacement_L=p["displacement_L"])
+        if not p["ratio_min"] < p["ratio_max"]:
+            raise ValueError(f"ratio_min = {p['ratio_min']} must be below ratio_max = {p['ratio_max']}")
+        if not p["min_engine_speed_rpm"] < p["max_engine_speed_rpm"]:
+            raise ValueError(f"min_engine_speed_rpm = {p['min_engine_speed_rpm']} must be below "
                              f"max_engine_speed_rpm = {p['max_engine_speed_rpm']}")
         self.w_min, self.w_max = p["min_engine_speed_rpm"] * RPM, p["max_engine_speed_rpm"] * RPM
         powers, speeds = self.map.optimal_operating_line(speed_min=self.w_min)
@@ -188,7 +216,8 @@ class RatioControllerSlave(ComponentSlave):
 
     def _evaluate(self, dt):
         p, x, m = self.p, self.x, self.map
-        pedal, w_e, w_out = min(max(self.u[0], 0.0), 1.0), self.u[1], self.u[2]
+        pedal = min(max(self.inputs["accelerator_pedal"], 0.0), 1.0)
+        w_e, w_out = self.inputs["engine_speed_rad_s"], self.inputs["output_speed_rad_s"]
         power = pedal * self.max_power
         w_opt = interp(power, self.powers, self.opt_speeds)
         tau = p["target_filter_time_s"]
@@ -204,7 +233,8 @@ class RatioControllerSlave(ComponentSlave):
         if dt > 0 and not saturated:  # conditional integration
             x["z"] = p["controller_a"] * x["z"] + p["controller_b"] * err
         x["target"] = target
-        self.y[:] = (min(max(r_cmd, p["ratio_min"]), p["ratio_max"]), throttle, target, power, err)
+        self.outputs.update(ratio_command=min(max(r_cmd, p["ratio_min"]), p["ratio_max"]), throttle=throttle,
+                            target_engine_speed_rad_s=target, requested_power_W=power, speed_error=err)
 
-    def step(self, time, dt):
+    def _advance(self, dt):
         self._evaluate(dt)

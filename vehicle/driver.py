@@ -7,62 +7,130 @@ engine braking gives becomes brake. The integrator stops while pedal or brake is
 The cycles (scenarios/cycles) travel in the FMU's resources; ``cycle`` names one.
 """
 
+from __future__ import annotations
+
 import csv
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
-from .fmi import ComponentSlave
+from cvt_fmu.schema import Input, Interface, Output, Parameter
 
-__all__ = ["DriverSlave", "load_cycle"]
+from .component import Component
 
-
-def load_cycle(path):
-    """(times [s], speeds [m/s]) of a cycle CSV (time_s, speed_kmh)."""
-    rows = [r for r in csv.reader(open(path)) if r and r[0][0].isdigit()]
-    return [float(r[0]) for r in rows], [float(r[1]) / 3.6 for r in rows]
+__all__ = ["Driver", "Cycle"]
 
 
-class DriverSlave(ComponentSlave):
-    """Driver FMU: vehicle speed in; accelerator pedal, brake command and the cycle's target speed out."""
+@dataclass(frozen=True)
+class Cycle:
+    """A drive cycle's speed trace: times [s] (strictly increasing) and speeds [m/s] (finite, >= 0)."""
+
+    name: str
+    times: tuple
+    speeds_m_s: tuple
+
+    @classmethod
+    def load(cls, path) -> Cycle:
+        """Read a cycle CSV (time_s, speed_kmh; a header line may precede the rows); raises ValueError naming the
+        file and the first bad row."""
+        path = Path(path)
+        try:
+            with open(path) as fh:
+                rows = [r for r in csv.reader(fh) if r and r[0][:1].isdigit()]
+        except OSError as err:
+            raise ValueError(f"cycle {path}: {err.strerror}") from None
+        times, speeds = [], []
+        for k, r in enumerate(rows):
+            try:
+                t, v = float(r[0]), float(r[1]) / 3.6
+            except (ValueError, IndexError):
+                raise ValueError(f"cycle {path}: row {k + 1} {r!r} is not 'time_s, speed_kmh'") from None
+            if not (math.isfinite(t) and math.isfinite(v) and v >= 0.0) or (times and t <= times[-1]):
+                raise ValueError(f"cycle {path}: row {k + 1} ({t:g} s, {v * 3.6:g} km/h): times must increase and "
+                                 "speeds be finite and not negative")
+            times.append(t)
+            speeds.append(v)
+        if len(times) < 2:
+            raise ValueError(f"cycle {path}: fewer than two rows")
+        return cls(path.stem, tuple(times), tuple(speeds))
+
+    @property
+    def duration_s(self) -> float:
+        return self.times[-1]
+
+
+class Driver(Component):
+    """Driver: vehicle speed in; accelerator pedal, brake command and the cycle's target speed out.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The speed trace to follow (the parameter ``cycle`` names it in an FMU, which carries the cycles).
+    **parameters
+        See ``Driver.interface``.
+    """
 
     description = "Drive-cycle driver: feed-forward plus PI speed control"
-    PARAMETERS = (
-        ("cycle", "wltc3b", "1", "Drive cycle name (a CSV in the cycles resource folder)"),
-        ("mass_kg", 1644.2724500334996, "kg", "The driver's estimate of the test mass"),
-        ("wheel_inertia_kg_m2", 4 * 0.82, "kg.m2", "Estimate of the wheels' inertia"),
-        ("wheel_radius_m", 0.326, "m", "Estimate of the wheel radius"),
-        ("drag_area_m2", 0.393 * 2.12, "m2", "Estimate of drag coefficient times frontal area"),
-        ("rolling_resistance", 0.007, "1", "Estimate of the rolling resistance coefficient"),
-        ("air_density_kg_m3", 1.2, "kg/m3", "Air density"),
-        ("gravity_m_s2", 9.80665, "m/s2", "Gravitational acceleration"),
-        ("proportional_gain_N_s_per_m", 4000.0, "N.s/m", "Force per speed error"),
-        ("integral_gain_N_per_m", 400.0, "N/m", "Force per integrated speed error"),
-        ("launch_force_N", 5000.0, "N", "The driver's estimate of the largest tractive force"),
-        ("max_power_W", 65000.0, "W", "The driver's estimate of the largest tractive power"),
-        ("max_brake_force_N", 16000.0, "N", "Brake force at full brake command"),
-        ("engine_braking_force_N", 300.0, "N", "Drag the driver expects with the pedal released, before braking"),
-        ("standstill_brake", 0.3, "1", "Brake command held at rest"),
-    )
-    INPUTS = (("vehicle_speed_m_s", 0.0, "m/s", "Vehicle speed"),)
-    OUTPUTS = (
-        ("accelerator_pedal", "1", "Accelerator pedal, 0 to 1"),
-        ("brake_command", "1", "Brake command, 0 to 1"),
-        ("target_speed_m_s", "m/s", "Speed of the trace now"),
-        ("target_speed_kmh", "km/h", "Speed of the trace now"),
-        ("speed_error_kmh", "km/h", "Trace minus vehicle speed"),
-        ("cycle_duration_s", "s", "Duration of the cycle"),
+    interface = Interface(
+        parameters=(
+            Parameter("cycle", "wltc3b", "1", "Drive cycle name (a CSV in the FMU's resources/cycles)"),
+            Parameter("mass_kg", 1644.2724500334996, "kg", "The driver's estimate of the test mass", min=0.0,
+                      max=1e5, min_open=True),
+            Parameter("wheel_inertia_kg_m2", 4 * 0.82, "kg.m2", "Estimate of the wheels' inertia", min=0.0, max=1e4),
+            Parameter("wheel_radius_m", 0.326, "m", "Estimate of the wheel radius", min=0.0, max=5.0, min_open=True),
+            Parameter("drag_area_m2", 0.393 * 2.12, "m2", "Estimate of drag coefficient times frontal area", min=0.0,
+                      max=100.0),
+            Parameter("rolling_resistance", 0.007, "1", "Estimate of the rolling resistance coefficient", min=0.0,
+                      max=0.5),
+            Parameter("air_density_kg_m3", 1.2, "kg/m3", "Density of the air, for the driver's road-load estimate", min=0.0,
+                      max=10.0),
+            Parameter("gravity_m_s2", 9.80665, "m/s2", "Acceleration of gravity, for the driver's road-load estimate",
+                      min=0.0, max=100.0),
+            Parameter("proportional_gain_N_s_per_m", 4000.0, "N.s/m", "Force per speed error", min=0.0, max=1e7),
+            Parameter("integral_gain_N_per_m", 400.0, "N/m", "Force per integrated speed error", min=0.0, max=1e7),
+            Parameter("launch_force_N", 5000.0, "N", "The driver's estimate of the largest tractive force", min=0.0,
+                      max=1e6, min_open=True),
+            Parameter("max_power_W", 65000.0, "W", "The driver's estimate of the largest tractive power", min=0.0,
+                      max=1e7, min_open=True),
+            Parameter("max_brake_force_N", 16000.0, "N", "Brake force at full brake command", min=0.0, max=1e6,
+                      min_open=True),
+            Parameter("engine_braking_force_N", 300.0, "N", "Drag the driver expects with the pedal released, before "
+                      "braking", min=0.0, max=1e5),
+            Parameter("standstill_brake", 0.3, "1", "Brake command held at rest", min=0.0, max=1.0),
+        ),
+        inputs=(Input("vehicle_speed_m_s", 0.0, "m/s", "Speed of the vehicle the driver sees", min=-1e3, max=1e3),),
+        outputs=(
+            Output("accelerator_pedal", "1", "Accelerator pedal, 0 to 1"),
+            Output("brake_command", "1", "Command to the friction brakes, 0 to 1"),
+            Output("target_speed_m_s", "m/s", "Speed of the trace now"),
+            Output("target_speed_kmh", "km/h", "Speed of the trace now"),
+            Output("speed_error_kmh", "km/h", "Trace minus vehicle speed"),
+            Output("cycle_duration_s", "s", "Duration of the drive cycle being followed"),
+        ),
     )
 
-    def setup(self):
-        folder = Path(self.resources) / "cycles"
-        path = folder / f"{self.p['cycle']}.csv"
+    def __init__(self, cycle: Cycle, **parameters):
+        if "cycle" in parameters:
+            raise ValueError("the cycle is the Cycle given, not a parameter")
+        self.cycle = cycle
+        self.time = 0.0
+        super().__init__(**{**parameters, "cycle": cycle.name})
+
+    @classmethod
+    def from_fmu(cls, parameters: dict, resources: Path) -> Driver:
+        folder = resources / "cycles"
+        path = folder / f"{parameters.get('cycle', 'wltc3b')}.csv"
         if not path.exists():
             names = sorted(f.stem for f in folder.glob("*.csv"))
-            raise ValueError(f"cycle = {self.p['cycle']!r} is not one of {', '.join(names)}")
-        self.times, self.speeds = load_cycle(path)
+            raise ValueError(f"cycle = {parameters.get('cycle')!r} is not one of {', '.join(names)}")
+        return cls(Cycle.load(path), **{k: v for k, v in parameters.items() if k != "cycle"})
+
+    def _start(self):
         p = self.p
+        self.times, self.speeds = list(self.cycle.times), list(self.cycle.speeds_m_s)
         self.m_eff = p["mass_kg"] + p["wheel_inertia_kg_m2"] / p["wheel_radius_m"] ** 2
         self.x = {"integral": 0.0}
-        self._command(0.0, 0.0)
+        self._command(0.0)
 
     def _target(self, t):
         times, speeds = self.times, self.speeds
@@ -70,16 +138,18 @@ class DriverSlave(ComponentSlave):
             return speeds[0], (speeds[1] - speeds[0]) / (times[1] - times[0])
         if t >= times[-1]:
             return speeds[-1], 0.0
-        k = min(int(t - times[0]), len(times) - 2)  # 1 Hz traces
+        k = min(max(int(t - times[0]), 0), len(times) - 2)  # a guess for 1 Hz traces, then corrected
         while times[k + 1] < t:
             k += 1
+        while k > 0 and times[k] > t:
+            k -= 1
         a = (speeds[k + 1] - speeds[k]) / (times[k + 1] - times[k])
         return speeds[k] + a * (t - times[k]), a
 
-    def _command(self, t, dt):
+    def _command(self, dt):
         p, x = self.p, self.x
-        v = self.u[0]
-        v_t, a_t = self._target(t + dt)  # aim at the trace at the end of the step (the outputs' time)
+        v = self.inputs["vehicle_speed_m_s"]
+        v_t, a_t = self._target(self.time + dt)  # aim at the trace at the end of the step (the outputs' time)
         f_road = (0.5 * p["air_density_kg_m3"] * p["drag_area_m2"] * v_t * v_t
                   + p["rolling_resistance"] * p["mass_kg"] * p["gravity_m_s2"] * (v_t > 0))
         err = v_t - v
@@ -93,7 +163,10 @@ class DriverSlave(ComponentSlave):
         if pedal >= 1.0 or brake >= 1.0:
             integral = x["integral"]  # anti-windup
         x["integral"] = integral
-        self.y[:] = (pedal, brake, v_t, v_t * 3.6, (v_t - v) * 3.6, self.times[-1])
+        self.outputs.update(accelerator_pedal=pedal, brake_command=brake, target_speed_m_s=v_t,
+                            target_speed_kmh=v_t * 3.6, speed_error_kmh=(v_t - v) * 3.6,
+                            cycle_duration_s=self.times[-1])
 
-    def step(self, time, dt):
-        self._command(time, dt)
+    def _advance(self, dt):
+        self._command(dt)
+        self.time += dt

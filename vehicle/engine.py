@@ -1,22 +1,29 @@
 """Spark-ignition engine: measured BSFC map, full-load and closed-throttle torque, idle speed control, fuel cut-off.
 
-Data: scenarios/engines (Saturn 1.9 L, SAE 910676 via ADVISOR FC_SI95; see its README). The engine FMU is
-algebraic in the speed it receives: accelerator pedal and speed in, torque and fuel rate out. The engine's
-rotating inertia is integrated with the flywheel in the clutch FMU (vehicle/clutch.py), where the locked
-clutch's stiff coupling is solved implicitly inside one FMU.
+Data: any BSFC map and full-load curve in the documented CSV format (scenarios/engines/README.md); the default is
+the Saturn 1.9 L (SAE 910676 via ADVISOR FC_SI95). The engine is algebraic in the speed it receives: accelerator
+pedal and speed in, torque and fuel rate out. Its rotating inertia is integrated with the flywheel in the clutch
+(vehicle/clutch.py), where the locked clutch's stiff coupling is solved implicitly inside one model.
 """
+
+from __future__ import annotations
 
 import bisect
 import csv
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .fmi import ComponentSlave
+from cvt_fmu.schema import Input, Interface, Output, Parameter
 
-__all__ = ["EngineMap", "EngineSlave", "RPM", "interp"]
+from .component import Component
+
+__all__ = ["EngineMap", "Engine", "RPM", "interp", "ENGINE_MAP_FILES"]
+
+ENGINE_MAP_FILES = ("bsfc.csv", "full_load.csv")  # the map's file names in an FMU's resources/engine_map
 
 RPM = math.pi / 30.0
 
@@ -65,24 +72,36 @@ class EngineMap:
         self._fl_w, self._fl_t = list(self.full_load_speeds), list(self.full_load_torques)
 
     @classmethod
-    def from_csv(cls, bsfc_csv, full_load_csv, **kwargs):
-        """Read the long-format BSFC map (speed_rpm, torque_Nm, bsfc_g_per_kWh) and the full-load curve."""
-        rows = [tuple(map(float, r)) for r in csv.reader(open(bsfc_csv)) if r and r[0][0].isdigit()]
-        speeds = np.array(sorted({r[0] for r in rows})) * RPM
-        torques = np.array(sorted({r[1] for r in rows}))
-        bsfc = {(r[0] * RPM, r[1]): r[2] for r in rows}
-        if len(bsfc) != len(speeds) * len(torques):
+    def from_csv(cls, bsfc_csv, full_load_csv, **kwargs) -> EngineMap:
+        """Read the long-format BSFC map (speed_rpm, torque_Nm, bsfc_g_per_kWh: a full speed x torque grid) and the
+        full-load curve (speed_rpm, torque_Nm); raises ValueError naming the file and the fault."""
+        def rows(path, width):
+            try:
+                with open(path) as fh:
+                    data = [tuple(map(float, r[:width])) for r in csv.reader(fh) if r and r[0][:1].isdigit()]
+            except (OSError, ValueError) as err:
+                raise ValueError(f"engine map {path}: {err}") from None
+            if not data or any(len(r) != width or not all(map(math.isfinite, r)) for r in data):
+                raise ValueError(f"engine map {path}: expected rows of {width} finite numbers")
+            return data
+
+        raw = rows(bsfc_csv, 3)
+        speeds = np.array(sorted({r[0] for r in raw})) * RPM
+        torques = np.array(sorted({r[1] for r in raw}))
+        bsfc = {(r[0] * RPM, r[1]): r[2] for r in raw}
+        if len(bsfc) != len(speeds) * len(torques) or len(speeds) < 2 or len(torques) < 2:
             raise ValueError(f"{bsfc_csv}: the map is not a full speed x torque grid")
         fuel = np.array([[bsfc[(w, t)] * t * w / 3.6e6 for t in torques] for w in speeds])
-        fl = np.array([tuple(map(float, r)) for r in csv.reader(open(full_load_csv)) if r and r[0][0].isdigit()])
+        fl = np.array(rows(full_load_csv, 2))
+        if len(fl) < 2 or np.any(np.diff(fl[:, 0]) <= 0):
+            raise ValueError(f"{full_load_csv}: the full-load speeds must increase")
         return cls(speeds, torques, fuel, fl[:, 0] * RPM, fl[:, 1], **kwargs)
 
     @classmethod
-    def saturn(cls, directory, displacement_L=1.9):
-        """The Saturn 1.9 L data set in ``directory`` (scenarios/engines, or an FMU's resources)."""
+    def from_dir(cls, directory, displacement_L=1.9) -> EngineMap:
+        """The map in an FMU's resources/engine_map (:data:`ENGINE_MAP_FILES`)."""
         d = Path(directory)
-        return cls.from_csv(d / "saturn_1p9l_bsfc.csv", d / "saturn_1p9l_full_load.csv",
-                            displacement_L=float(displacement_L))
+        return cls.from_csv(d / ENGINE_MAP_FILES[0], d / ENGINE_MAP_FILES[1], displacement_L=float(displacement_L))
 
     def full_load_torque(self, speed):
         """Wide-open-throttle torque [N m] at speed [rad/s] (held beyond the measured range)."""
@@ -132,47 +151,74 @@ class EngineMap:
         return powers, np.maximum.accumulate(np.array(best))
 
 
-class EngineSlave(ComponentSlave):
-    """Engine FMU: pedal and speed in; torque, fuel rate and cumulative fuel, work and losses out."""
+class Engine(Component):
+    """Engine: pedal and speed in; torque, fuel rate and cumulative fuel, work and losses out.
 
-    description = "Spark-ignition engine (Saturn 1.9 L map): torque and fuel rate from pedal and speed"
-    PARAMETERS = (
-        ("idle_speed_rpm", 800.0, "rpm", "Idle speed held by the idle speed controller"),
-        ("idle_gain_Nm_per_rad_s", 1.0, "N.m.s/rad", "Proportional gain of the idle speed controller"),
-        ("idle_integral_gain_Nm_per_rad", 4.0, "N.m/rad", "Integral gain of the idle speed controller"),
-        ("fuel_cut_speed_rpm", 1100.0, "rpm", "Above this speed a released pedal cuts the fuel"),
-        ("max_speed_rpm", 6000.0, "rpm", "Speed limiter: no fuel above this speed"),
-        ("displacement_L", 1.9, "L", "Displacement for the closed-throttle torque correlation"),
-        ("fuel_lhv_J_per_kg", 42.6e6, "J/kg", "Lower heating value of the fuel"),
-        ("fuel_density_kg_per_L", 0.749, "kg/L", "Fuel density"),
-    )
-    INPUTS = (
-        ("accelerator_pedal", 0.0, "1", "Accelerator pedal, 0 released to 1 wide open"),
-        ("engine_speed_rad_s", 800.0 * RPM, "rad/s", "Engine speed (from the flywheel in the clutch FMU)"),
-    )
-    OUTPUTS = (
-        ("engine_torque_Nm", "N.m", "Brake torque at the crankshaft"),
-        ("fuel_rate_g_per_s", "g/s", "Fuel mass flow"),
-        ("fuel_mass_g", "g", "Cumulative fuel mass"),
-        ("fuel_energy_J", "J", "Cumulative fuel energy (lower heating value)"),
-        ("engine_work_J", "J", "Cumulative brake work at the crankshaft"),
-        ("engine_loss_J", "J", "Cumulative engine loss: fuel energy minus brake work"),
-        ("throttle", "1", "Effective throttle (pedal or idle controller)"),
-        ("fuel_cut", "1", "1 while the fuel is cut off (overrun or limiter)"),
-        ("bsfc_g_per_kWh", "g/kWh", "Brake-specific fuel consumption at the present point (0 when not firing)"),
+    Parameters
+    ----------
+    engine_map : EngineMap
+        Measured fuel map and full-load curve (its displacement is replaced by the parameter's).
+    **parameters
+        See ``Engine.interface``.
+    """
+
+    description = "Spark-ignition engine: torque and fuel rate from pedal and speed (measured BSFC map)"
+    interface = Interface(
+        parameters=(
+            Parameter("idle_speed_rpm", 800.0, "rpm", "Idle speed held by the idle speed controller", min=0.0,
+                      max=3000.0, min_open=True),
+            Parameter("idle_gain_Nm_per_rad_s", 1.0, "N.m.s/rad", "Proportional gain of the idle speed controller",
+                      min=0.0, max=1e3),
+            Parameter("idle_integral_gain_Nm_per_rad", 4.0, "N.m/rad", "Integral gain of the idle speed controller",
+                      min=0.0, max=1e4),
+            Parameter("fuel_cut_speed_rpm", 1100.0, "rpm", "Above this speed a released pedal cuts the fuel",
+                      min=0.0, max=10000.0, min_open=True),
+            Parameter("max_speed_rpm", 6000.0, "rpm", "Speed limiter: no fuel above this speed", min=0.0,
+                      max=20000.0, min_open=True),
+            Parameter("displacement_L", 1.9, "L", "Displacement, for the closed-throttle torque correlation", min=0.0,
+                      max=20.0, min_open=True),
+            Parameter("fuel_lhv_J_per_kg", 42.6e6, "J/kg", "Lower heating value of the fuel (gasoline 42.6 MJ/kg)", min=0.0,
+                      max=2e8,
+                      min_open=True),
+            Parameter("fuel_density_kg_per_L", 0.749, "kg/L", "Density of the fuel (gasoline 0.749 kg/L)", min=0.0, max=2.0,
+                      min_open=True),
+        ),
+        inputs=(
+            Input("accelerator_pedal", 0.0, "1", "Accelerator pedal, 0 released to 1 wide open (clipped)", min=-1e3,
+                  max=1e3),
+            Input("engine_speed_rad_s", 800.0 * RPM, "rad/s", "Engine speed (from the flywheel in the clutch)",
+                  min=-1e4, max=1e4),
+        ),
+        outputs=(
+            Output("engine_torque_Nm", "N.m", "Brake torque at the crankshaft"),
+            Output("fuel_rate_g_per_s", "g/s", "Fuel mass flow"),
+            Output("fuel_mass_g", "g", "Cumulative fuel mass"),
+            Output("fuel_energy_J", "J", "Cumulative fuel energy (lower heating value)"),
+            Output("engine_work_J", "J", "Cumulative brake work at the crankshaft"),
+            Output("engine_loss_J", "J", "Cumulative engine loss: fuel energy minus brake work"),
+            Output("throttle", "1", "Effective throttle (pedal or idle controller)"),
+            Output("fuel_cut", "1", "1 while the fuel is cut off (overrun or limiter)"),
+            Output("bsfc_g_per_kWh", "g/kWh", "Brake-specific fuel consumption at the present point (0 when not "
+                   "firing)"),
+        ),
     )
 
-    def setup(self):
-        self.map = EngineMap.saturn(Path(self.resources) / "engines", self.p["displacement_L"])
-        for name in ("idle_speed_rpm", "fuel_cut_speed_rpm", "max_speed_rpm", "fuel_lhv_J_per_kg",
-                     "fuel_density_kg_per_L", "displacement_L"):
-            self.require(name)
+    def __init__(self, engine_map: EngineMap, **parameters):
+        self.map_source = engine_map
+        super().__init__(**parameters)
+
+    @classmethod
+    def from_fmu(cls, parameters: dict, resources: Path) -> Engine:
+        return cls(EngineMap.from_dir(resources / "engine_map"), **parameters)
+
+    def _start(self):
+        self.map = dataclasses.replace(self.map_source, displacement_L=self.p["displacement_L"])
         self.x = {"integral": 0.0, "fuel_g": 0.0, "work": 0.0, "pending": 0.0}
         self._evaluate(0.0)
 
     def _evaluate(self, dt):
-        pedal, w = min(max(self.u[0], 0.0), 1.0), self.u[1]
-        p, m = self.p, self.map
+        pedal, w = min(max(self.inputs["accelerator_pedal"], 0.0), 1.0), self.inputs["engine_speed_rad_s"]
+        p, m, y = self.p, self.map, self.outputs
         w_idle = p["idle_speed_rpm"] * RPM
         t_ct, t_wot = m.closed_throttle_torque(w), m.full_load_torque(w)
         span = max(t_wot - t_ct, 1e-9)
@@ -194,13 +240,14 @@ class EngineSlave(ComponentSlave):
         # end speed is known (the clutch integrates the same torque over the same speeds)
         x = self.x
         x["integral"] = integral
-        x["fuel_g"] += self.y[1] * dt
-        x["work"] += 0.5 * w * (self.y[0] * dt + x["pending"])
-        x["pending"] = self.y[0] * dt
+        x["fuel_g"] += y["fuel_rate_g_per_s"] * dt
+        x["work"] += 0.5 * w * (y["engine_torque_Nm"] * dt + x["pending"])
+        x["pending"] = y["engine_torque_Nm"] * dt
         fuel_energy = x["fuel_g"] * 1e-3 * p["fuel_lhv_J_per_kg"]
-        bsfc = rate * 3.6e6 / (torque * w) if torque * w > 0 and rate > 0 else 0.0
-        self.y[:] = (torque, rate, x["fuel_g"], fuel_energy, x["work"], fuel_energy - x["work"], throttle, float(cut),
-                     bsfc)
+        y.update(engine_torque_Nm=torque, fuel_rate_g_per_s=rate, fuel_mass_g=x["fuel_g"], fuel_energy_J=fuel_energy,
+                 engine_work_J=x["work"], engine_loss_J=fuel_energy - x["work"], throttle=throttle,
+                 fuel_cut=float(cut),
+                 bsfc_g_per_kWh=rate * 3.6e6 / (torque * w) if torque * w > 0 and rate > 0 else 0.0)
 
-    def step(self, time, dt):
+    def _advance(self, dt):
         self._evaluate(dt)

@@ -11,8 +11,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE)
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 
 __all__ = ["Component", "System", "SimulationResult", "CoSimulationError", "simulate"]
 
@@ -70,7 +76,10 @@ class _Instance:
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(lambda p: libc.free(ctypes.c_void_p(p)))
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unpack_dir, instanceName=name,
                              modelIdentifier=self.md.coSimulation.modelIdentifier)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+        try:
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+        except Exception:  # noqa: BLE001 - FMPy raises a bare Exception when fmi2Instantiate returns NULL
+            raise self.error("instantiate") from None
 
     def _log(self, env, instance, status, category, message):
         self.messages.append(message.decode(errors="replace"))
@@ -87,11 +96,21 @@ class _Instance:
         v = self.variable(name)
         setter, kind = {"Real": (self.fmu.setReal, float), "Integer": (self.fmu.setInteger, int),
                         "Boolean": (self.fmu.setBoolean, bool), "String": (self.fmu.setString, str)}[v.type]
-        setter([v.valueReference], [kind(value)])
+        try:
+            setter([v.valueReference], [kind(value)])
+        except FMICallException:
+            raise self.error(f"setting {name} = {value!r}") from None
 
     def error(self, what):
         log = "; ".join(self.messages[-5:]) or "no log message"
         return CoSimulationError(f"{self.name}: {what} failed: {log}")
+
+    def call(self, what, function, *args):
+        """An FMI call of FMU2Slave; its failure raises CoSimulationError with the log."""
+        try:
+            return function(*args)
+        except FMICallException:
+            raise self.error(what) from None
 
 
 class _Ports:
@@ -155,8 +174,8 @@ def simulate(system, stop_time, step, record=(), record_interval=None, progress=
         'component.variable' names to record (outputs of the components).
     record_interval : float, optional
         Recording period [s] (default: every step), a multiple of the step.
-    progress : bool
-        Show a progress bar (tqdm).
+    progress : bool or str
+        Show a progress bar (tqdm), labelled with the text if one is given.
 
     Returns
     -------
@@ -169,7 +188,7 @@ def simulate(system, stop_time, step, record=(), record_interval=None, progress=
     try:
         for name, comp in system.components.items():
             inst = instances[name]
-            inst.fmu.setupExperiment(startTime=0.0)
+            inst.call("setupExperiment", inst.fmu.setupExperiment, None, 0.0)
             for key, value in comp.start.items():
                 inst.set_start(key, value)
         order = list(instances)
@@ -188,8 +207,8 @@ def simulate(system, stop_time, step, record=(), record_interval=None, progress=
         for (tc, tv), (sc, sv) in system.connections:
             ports[tc].connect(instances[tc].vr(tv), ports[sc].values, links[sc].index(sv))
         for n in order:
-            instances[n].fmu.enterInitializationMode()
-            instances[n].fmu.exitInitializationMode()
+            instances[n].call("enterInitializationMode", instances[n].fmu.enterInitializationMode)
+            instances[n].call("exitInitializationMode", instances[n].fmu.exitInitializationMode)
         for port in ports.values():
             port.read_links(0.0)
         rec_keys = [ports[c].locate(v) for c, v in (k.split(".", 1) for k in record)]
@@ -206,7 +225,8 @@ def simulate(system, stop_time, step, record=(), record_interval=None, progress=
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=n_steps, unit="step", mininterval=0.5, leave=False)
+            bar = tqdm(total=n_steps, unit="step", mininterval=0.5, leave=False,
+                       desc=progress if isinstance(progress, str) else None)
         port_list = list(ports.values())
         for k in range(n_steps):
             t = k * step

@@ -1,13 +1,11 @@
 """Plots of a drive-cycle study: speed trace, engine operating points on the BSFC map, ratio and efficiency
-against time, and the energy breakdown. Each function writes one PNG into the study's folder."""
+against time, and the energy breakdown. Each function writes one PNG into the study's folder. The figures are
+matplotlib's object API (no pyplot): plotting never switches the host's matplotlib backend."""
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .engine import RPM  # noqa: E402
+from .engine import RPM
 
 __all__ = ["plot_study", "plot_speed", "plot_engine_map", "plot_ratio_efficiency", "plot_energy"]
 
@@ -16,7 +14,8 @@ LABELS = {"cvt": "traction CVT", "ideal_cvt": "ideal CVT", "stepped": "6-speed a
 
 def plot_speed(results, path, title=""):
     """Speed trace of every variant against the cycle, and the speed error."""
-    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(11, 6), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    fig = Figure(figsize=(11, 6))
+    ax, ax_err = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     first = next(iter(results.values()))
     ax.plot(first.time, first["driver.target_speed_kmh"], "k-", lw=2.0, alpha=0.35, label="cycle")
     for variant, r in results.items():
@@ -29,7 +28,6 @@ def plot_speed(results, path, title=""):
     ax.legend(loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def plot_engine_map(engine_map, results, path, optimal_line=None, title=""):
@@ -38,7 +36,8 @@ def plot_engine_map(engine_map, results, path, optimal_line=None, title=""):
     t = np.linspace(5.0, float(np.max(engine_map.full_load_torques)), 100)
     bsfc = np.array([[engine_map.bsfc_g_per_kWh(wi, ti) if ti <= engine_map.full_load_torque(wi) else np.nan
                       for wi in w] for ti in t])
-    fig, ax = plt.subplots(figsize=(9, 6))
+    fig = Figure(figsize=(9, 6))
+    ax = fig.subplots()
     levels = [230, 240, 250, 260, 280, 300, 330, 370, 420, 500, 600]
     cs = ax.contour(w / RPM, t, bsfc, levels=levels, colors="grey", linewidths=0.7)
     ax.clabel(cs, fmt="%d", fontsize=7)
@@ -55,12 +54,12 @@ def plot_engine_map(engine_map, results, path, optimal_line=None, title=""):
     ax.legend(loc="lower right", markerscale=6)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def plot_ratio_efficiency(result, path, title=""):
     """CVT ratio (command, ideal, actual), efficiency and traction safety factor against time."""
-    fig, (ax_r, ax_e, ax_s) = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
+    fig = Figure(figsize=(11, 8))
+    ax_r, ax_e, ax_s = fig.subplots(3, 1, sharex=True)
     ax_r.plot(result.time, result["controller.ratio_command"], lw=0.6, label="command")
     ax_r.plot(result.time, result["transmission.ideal_ratio"], lw=0.8, label="ideal (tilt)")
     ax_r.plot(result.time, result["transmission.actual_ratio"], lw=0.6, label="actual (with creep)")
@@ -77,7 +76,6 @@ def plot_ratio_efficiency(result, path, title=""):
     ax_s.legend(loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def plot_energy(summary, path, title=""):
@@ -86,7 +84,8 @@ def plot_energy(summary, path, title=""):
     keys = [k for k in next(iter(summary["variants"].values()))["energy_kJ"] if k != "fuel"]
     keys = list(dict.fromkeys(keys + [k for v in variants for k in summary["variants"][v]["energy_kJ"]
                                       if k != "fuel"]))
-    fig, ax = plt.subplots(figsize=(11, 6))
+    fig = Figure(figsize=(11, 6))
+    ax = fig.subplots()
     y = np.arange(len(keys))
     height = 0.8 / len(variants)
     for j, variant in enumerate(variants):
@@ -99,7 +98,6 @@ def plot_energy(summary, path, title=""):
     ax.legend(loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def plot_study(engine_map, optimal_line, results, summary, out_dir):

@@ -1,42 +1,78 @@
-"""Scenario files (TOML): the cycle, the car, the engine, the clutch, the CVT, the controller and the step.
+"""Scenario files (TOML): the cycle, the car, the engine and its map, the clutch, the CVT, the controller and the
+step.
 
-A scenario may name a ``base`` scenario (a path relative to it) whose tables it overrides key by key. Every
-section's keys are checked against the parameters of the FMU they go to, and unknown ones are rejected by name.
+A scenario is a path or the name of a bundled one (``cvt-fmu scenarios`` lists them). It may name a ``base``
+scenario, a path relative to it or a bundled name, whose tables it overrides key by key. Every section is checked
+against the declared interface of the model it goes to (:mod:`cvt_fmu.schema`): unknown keys, values of the wrong
+type and values outside their range are refused with the file, the section, the key, the value and the range.
 
-Sections: [simulation] step_s, record_interval_s, stop_time_s (default: the cycle's duration); [vehicle] chassis parameters; [engine]; [clutch]; [driver]
-(the road-load estimates default to the vehicle's); [cvt] variator and CVT FMU parameters; [controller] design
-targets and runtime parameters; [baselines] ideal_cvt, stepped (booleans); [stepped] and [ideal_cvt]
-transmission parameters, and final_drive_ratio for the stepped car.
+Sections: [simulation] step_s, record_interval_s, stop_time_s (default: the cycle's duration); [vehicle] chassis
+parameters; [engine] engine parameters and the map (``bsfc_map``, ``full_load_curve``: CSV files in the documented
+format, relative to the scenario or bundled, default the Saturn 1.9 L); [clutch]; [driver] (the road-load estimates
+default to the vehicle's); [cvt] variator, runtime ('native' or 'python') and CVT FMU parameters; [controller]
+design targets and runtime parameters; [baselines] ideal_cvt, stepped (booleans); [stepped] and [ideal_cvt]
+transmission parameters, and final_drive_ratio for the stepped car. ``cycle`` is a bundled cycle's name or a CSV.
 """
 
+from __future__ import annotations
+
+import importlib.resources
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from cvt_fmu.fmu_slave import parameter_table
+from cvt_fmu.fmu import RUNTIMES
+from cvt_fmu.interface import cvt_interface
 from cvt_fmu.variators import VARIATORS
 
-from .chassis import ChassisSlave
-from .clutch import ClutchSlave
-from .controller import RatioControllerSlave
-from .driver import DriverSlave
-from .engine import EngineSlave
-from .transmission import TransmissionSlave
+from .chassis import Chassis
+from .clutch import Clutch
+from .controller import RatioController
+from .driver import Cycle, Driver
+from .engine import Engine, EngineMap
+from .transmission import Transmission
 
-__all__ = ["Scenario", "load_scenario", "CONTROLLER_DESIGN_KEYS", "SCENARIOS"]
+__all__ = ["Scenario", "load_scenario", "bundled", "bundled_scenarios", "cycle_path", "bundled_cycles",
+           "CONTROLLER_DESIGN_KEYS", "DEFAULT_ENGINE_MAP"]
 
-SCENARIOS = Path(__file__).parent.parent / "scenarios"
-CONTROLLER_DESIGN_KEYS = ("crossover_rad_s", "zero_factor", "phase_margin_min_deg", "gain_margin_min_dB",
-                          "bandwidth_min_rad_s", "bandwidth_max_rad_s")
-_SECTIONS = {
-    "vehicle": ChassisSlave, "engine": EngineSlave, "clutch": ClutchSlave, "driver": DriverSlave,
-    "stepped": TransmissionSlave, "ideal_cvt": TransmissionSlave,
-}
+CONTROLLER_DESIGN_KEYS = {"crossover_rad_s": (0.01, 100.0), "zero_factor": (1.0, 1e4),
+                          "phase_margin_min_deg": (0.0, 90.0), "gain_margin_min_dB": (0.0, 60.0),
+                          "bandwidth_min_rad_s": (0.0, 1e3), "bandwidth_max_rad_s": (0.0, 1e3)}
+DEFAULT_ENGINE_MAP = ("engines/saturn_1p9l_bsfc.csv", "engines/saturn_1p9l_full_load.csv")
+_COMPONENT_SECTIONS = {"vehicle": Chassis, "engine": Engine, "clutch": Clutch, "driver": Driver,
+                       "stepped": Transmission, "ideal_cvt": Transmission}
+_EXTRA_KEYS = {"engine": {"bsfc_map", "full_load_curve"}, "stepped": {"final_drive_ratio"}, "driver": set()}
+_TOP = {"name", "cycle", "base", "simulation", "cvt", "controller", "baselines", *_COMPONENT_SECTIONS}
+
+
+def bundled() -> Path:
+    """The folder of the bundled scenarios, cycles and engine data (package data ``vehicle.scenarios``)."""
+    return Path(str(importlib.resources.files("vehicle.scenarios")))
+
+
+def bundled_scenarios() -> list[str]:
+    """Names of the bundled scenarios."""
+    return sorted(p.stem for p in bundled().glob("*.toml"))
+
+
+def bundled_cycles() -> list[str]:
+    """Names of the bundled drive cycles."""
+    return sorted(p.stem for p in (bundled() / "cycles").glob("*.csv"))
+
+
+def cycle_path(cycle: str, relative_to: Path | None = None) -> Path:
+    """The CSV of a cycle: a bundled cycle's name, or a path (relative to ``relative_to``)."""
+    if cycle in bundled_cycles():
+        return bundled() / "cycles" / f"{cycle}.csv"
+    path = Path(cycle) if relative_to is None else relative_to / cycle
+    if path.suffix == ".csv" and path.exists():
+        return path
+    raise ValueError(f"cycle = {cycle!r} is not one of {', '.join(bundled_cycles())} nor a CSV file")
 
 
 @dataclass
 class Scenario:
-    """A loaded scenario (all sections as plain dicts, checked)."""
+    """A loaded, checked scenario (sections as plain dicts)."""
 
     name: str
     cycle: str
@@ -53,15 +89,39 @@ class Scenario:
     stepped: dict = field(default_factory=dict)
     ideal_cvt: dict = field(default_factory=dict)
     source: str = ""
+    cycle_file: str = ""
+    engine_map_files: tuple = ()
 
     @property
-    def variator(self):
+    def variator(self) -> str:
         return self.cvt.get("variator", "half-toroidal")
 
     @property
-    def cvt_parameters(self):
-        """The CVT FMU's start values (everything in [cvt] but the variator's name)."""
-        return {k: v for k, v in self.cvt.items() if k != "variator"}
+    def cvt_runtime(self) -> str:
+        """Runtime of the CVT FMU: 'native' (default: C, no Python) or 'python'."""
+        return self.cvt.get("runtime", "native")
+
+    @property
+    def cvt_parameters(self) -> dict:
+        """The CVT FMU's start values (everything in [cvt] but the variator and the runtime)."""
+        return {k: v for k, v in self.cvt.items() if k not in ("variator", "runtime")}
+
+    @property
+    def engine_parameters(self) -> dict:
+        """The engine's parameters (everything in [engine] but the map files)."""
+        return {k: v for k, v in self.engine.items() if k not in _EXTRA_KEYS["engine"]}
+
+    def with_cycle(self, cycle: str) -> Scenario:
+        """The same scenario on another cycle (a bundled name or a CSV)."""
+        return replace(self, cycle=Path(cycle).stem, cycle_file=str(cycle_path(cycle)))
+
+    def load_cycle(self) -> Cycle:
+        return Cycle.load(self.cycle_file)
+
+    def engine_map(self) -> EngineMap:
+        """The scenario's engine map, with the engine's displacement."""
+        displacement = Engine.interface.resolve(self.engine_parameters)["displacement_L"]
+        return EngineMap.from_csv(*self.engine_map_files, displacement_L=displacement)
 
 
 def _merge(base, over):
@@ -71,67 +131,119 @@ def _merge(base, over):
     return out
 
 
-def _read(path, seen=()):
-    path = Path(path).resolve()
+def _locate(reference: str, relative_to: Path | None) -> Path:
+    """A scenario file: a path (relative to ``relative_to``) or a bundled scenario's name."""
+    path = Path(reference) if relative_to is None else relative_to / reference
+    if path.exists():
+        return path
+    name = Path(reference).stem
+    if name in bundled_scenarios() and reference in (name, f"{name}.toml"):  # a bare name, not a missing path
+        return bundled() / f"{name}.toml"
+    raise ValueError(f"scenario {reference!r} is neither a file ({path}) nor a bundled scenario "
+                     f"({', '.join(bundled_scenarios())})")
+
+
+def _read(path: Path, seen=()) -> tuple[dict, Path]:
+    path = path.resolve()
     if path in seen:
         raise ValueError(f"scenario {path} includes itself through 'base'")
-    with open(path, "rb") as fh:
-        data = tomllib.load(fh)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"scenario {path}: TOML syntax error: {err}") from None
     base = data.pop("base", None)
     if base is not None:
-        data = _merge(_read(path.parent / base, (*seen, path)), data)
-    return data
+        if not isinstance(base, str):
+            raise ValueError(f"{path}: base = {base!r} must be a scenario file or name")
+        data = _merge(_read(_locate(base, path.parent), (*seen, path))[0], data)
+    return data, path
 
 
-def load_scenario(path):
-    """Read and check a scenario file."""
-    path = Path(path)
-    if not path.exists():
-        raise ValueError(f"scenario file {path} does not exist")
-    data = _read(path)
-    known = {"name", "cycle", "simulation", "cvt", "controller", "baselines", *_SECTIONS}
-    unknown = sorted(set(data) - known)
+def _section(data: dict, key: str, where: str) -> dict:
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise ValueError(f"{where}: {key} must be a [{key}] table, not {value!r}")
+    return value
+
+
+def _check(interface, values: dict, where: str, extra=()) -> None:
+    bad = sorted(set(values) - {p.name for p in interface.parameters} - set(extra))
+    if bad:
+        raise ValueError(f"{where} has unknown parameter(s) {', '.join(bad)}; known: "
+                         f"{', '.join([p.name for p in interface.parameters] + sorted(extra))}")
+    try:
+        interface.resolve({k: v for k, v in values.items() if k not in extra})
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
+
+
+def _number(where: str, key: str, value, lo: float, hi: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+        raise ValueError(f"{where}: {key} = {value!r} is outside the allowed range [{lo:g}, {hi:g}]")
+    return float(value)
+
+
+def load_scenario(reference: str | Path) -> Scenario:
+    """Read and check a scenario: a file, or the name of a bundled scenario."""
+    data, path = _read(_locate(str(reference), None))
+    unknown = sorted(set(data) - _TOP)
     if unknown:
-        raise ValueError(f"{path}: unknown section(s) or key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(known))}")
-    for section, cls in _SECTIONS.items():
-        allowed = {name for name, *_ in cls.PARAMETERS}
-        if section == "stepped":
-            allowed.add("final_drive_ratio")
-        bad = sorted(set(data.get(section, {})) - allowed)
-        if bad:
-            raise ValueError(f"{path}: [{section}] has unknown parameter(s) {', '.join(bad)}")
-    cvt = data.get("cvt", {})
+        raise ValueError(f"{path}: unknown section(s) or key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(_TOP))}")
+    for key, cls in _COMPONENT_SECTIONS.items():
+        extra = _EXTRA_KEYS.get(key, set()) | ({"cycle"} if key == "driver" else set())
+        _check(cls.interface, _section(data, key, str(path)), f"{path}: [{key}]", extra)
+    if "cycle" in data.get("driver", {}):
+        raise ValueError(f"{path}: [driver] cycle: give the cycle at the top of the scenario (cycle = ...)")
+    cvt = _section(data, "cvt", str(path))
     variator = cvt.get("variator", "half-toroidal")
     if variator not in VARIATORS:
         raise ValueError(f"{path}: [cvt] variator = {variator!r} is not one of {', '.join(VARIATORS)}")
-    allowed = {name for name, *_ in parameter_table(variator)} | {"variator"}
-    bad = sorted(set(cvt) - allowed)
-    if bad:
-        raise ValueError(f"{path}: [cvt] has unknown parameter(s) {', '.join(bad)} for the {variator} CVT")
-    allowed = {name for name, *_ in RatioControllerSlave.PARAMETERS} | set(CONTROLLER_DESIGN_KEYS)
-    bad = sorted(set(data.get("controller", {})) - allowed)
-    if bad:
-        raise ValueError(f"{path}: [controller] has unknown key(s) {', '.join(bad)}")
-    sim = data.get("simulation", {})
-    step = float(sim.get("step_s", 0.01))
-    record = float(sim.get("record_interval_s", 0.1))
-    if not 1e-4 <= step <= 0.05:
-        raise ValueError(f"{path}: step_s = {step} is outside the allowed range [0.0001, 0.05]")
-    if record < step or abs(record / step - round(record / step)) > 1e-9:
-        raise ValueError(f"{path}: record_interval_s = {record} must be a multiple of step_s = {step}")
-    stop = sim.get("stop_time_s")
-    if stop is not None and not float(stop) >= record:
-        raise ValueError(f"{path}: stop_time_s = {stop} must be at least record_interval_s = {record}")
+    if cvt.get("runtime", "native") not in RUNTIMES:
+        raise ValueError(f"{path}: [cvt] runtime = {cvt['runtime']!r} is not one of {', '.join(RUNTIMES)}")
+    _check(cvt_interface(variator), cvt, f"{path}: [cvt] (the {variator} CVT)", {"variator", "runtime"})
+    controller = _section(data, "controller", str(path))
+    _check(RatioController.interface, controller, f"{path}: [controller]", set(CONTROLLER_DESIGN_KEYS))
+    for key, (lo, hi) in CONTROLLER_DESIGN_KEYS.items():
+        if key in controller:
+            _number(f"{path}: [controller]", key, controller[key], lo, hi)
+    baselines = _section(data, "baselines", str(path))
+    for key, value in baselines.items():
+        if key not in ("ideal_cvt", "stepped") or not isinstance(value, bool):
+            raise ValueError(f"{path}: [baselines] {key} = {value!r}: ideal_cvt and stepped take true or false")
+    sim = _section(data, "simulation", str(path))
     unknown = sorted(set(sim) - {"step_s", "record_interval_s", "stop_time_s"})
     if unknown:
         raise ValueError(f"{path}: [simulation] has unknown key(s) {', '.join(unknown)}")
+    step = _number(f"{path}: [simulation]", "step_s", sim.get("step_s", 0.01), 1e-4, 0.05)
+    record = _number(f"{path}: [simulation]", "record_interval_s", sim.get("record_interval_s", 0.1), step, 10.0)
+    if abs(record / step - round(record / step)) > 1e-9:
+        raise ValueError(f"{path}: record_interval_s = {record} must be a multiple of step_s = {step}")
+    stop = sim.get("stop_time_s")
+    if stop is not None:
+        stop = _number(f"{path}: [simulation]", "stop_time_s", stop, record, 1e6)
     cycle = data.get("cycle", "wltc3b")
-    if not (SCENARIOS / "cycles" / f"{cycle}.csv").exists():
-        names = sorted(f.stem for f in (SCENARIOS / "cycles").glob("*.csv"))
-        raise ValueError(f"{path}: cycle = {cycle!r} is not one of {', '.join(names)}")
-    return Scenario(name=data.get("name", path.stem), cycle=cycle, step_s=step, record_interval_s=record,
-                    stop_time_s=None if stop is None else float(stop),
-                    vehicle=data.get("vehicle", {}), engine=data.get("engine", {}), clutch=data.get("clutch", {}),
-                    driver=data.get("driver", {}), cvt=cvt, controller=data.get("controller", {}),
-                    baselines=data.get("baselines", {}), stepped=data.get("stepped", {}),
-                    ideal_cvt=data.get("ideal_cvt", {}), source=str(path))
+    if not isinstance(cycle, str):
+        raise ValueError(f"{path}: cycle = {cycle!r} must be a cycle name or a CSV file")
+    try:
+        cycle_file = cycle_path(cycle, path.parent)
+        Cycle.load(cycle_file)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
+    engine = _section(data, "engine", str(path))
+    files = []
+    for key, default in zip(("bsfc_map", "full_load_curve"), DEFAULT_ENGINE_MAP):
+        ref = engine.get(key, default)
+        candidates = [bundled() / ref] if key not in engine else [path.parent / ref, bundled() / ref]
+        found = next((c for c in candidates if isinstance(ref, str) and c.is_file()), None)
+        if found is None:
+            raise ValueError(f"{path}: [engine] {key} = {ref!r} is not a file")
+        files.append(str(found))
+    name = data.get("name", path.stem)
+    scenario = Scenario(name=str(name), cycle=Path(cycle).stem, step_s=step, record_interval_s=record,
+                        stop_time_s=stop, vehicle=data.get("vehicle", {}), engine=engine,
+                        clutch=data.get("clutch", {}), driver=data.get("driver", {}), cvt=cvt, controller=controller,
+                        baselines=baselines, stepped=data.get("stepped", {}), ideal_cvt=data.get("ideal_cvt", {}),
+                        source=str(path), cycle_file=str(cycle_file), engine_map_files=tuple(files))
+    scenario.engine_map()  # the map's files must read
+    return scenario

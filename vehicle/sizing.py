@@ -8,12 +8,11 @@ safety factor is T_cap / T_wot; the sizing holds when its minimum over ratios an
 value (1.2 by default). The maximum Hertz pressure at full torque is reported with it.
 """
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
-from cvt_fmu.dynamics import default_normal_force_N
+from cvt_fmu.dynamics import Clamping, resolve_parameters
 from cvt_fmu.steady import max_input_torque, steady_state
 
 from .engine import RPM
@@ -72,10 +71,10 @@ class SizingResult:
 
 def _normal_force(cvt_parameters, torque_Nm):
     p = cvt_parameters
-    if p.clamping == "constant":
+    if p.clamping_mode == Clamping.CONSTANT:
         return p.normal_force_N
-    if p.clamping == "external":
-        raise ValueError("clamping = 'external': the sizing needs a clamping law (constant or cam)")
+    if p.clamping_mode == Clamping.EXTERNAL:
+        raise ValueError("clamping_mode = 2 (external): the sizing needs a clamping law (constant or cam)")
     return min(max(p.cam_preload_N + p.cam_gain_N_per_Nm * abs(torque_Nm), p.normal_force_min_N),
                p.normal_force_max_N)
 
@@ -101,9 +100,7 @@ def size_check(variator, cvt_parameters, engine_map, speeds_rpm=(1200.0, 2500.0,
     -------
     SizingResult
     """
-    params = cvt_parameters
-    if params.normal_force_N is None and params.clamping == "constant":
-        params = dataclasses.replace(params, normal_force_N=default_normal_force_N(variator))
+    params = resolve_parameters(variator, cvt_parameters)
     lo, hi = variator.ratio_range
     ratios = np.geomspace(lo, hi, n_ratios)
     speeds = np.asarray(speeds_rpm, dtype=float)

@@ -5,28 +5,31 @@ controller) run by :func:`vehicle.master.simulate`; the results are a summary (f
 breakdown with its balance, speed-trace errors), time series and plots.
 """
 
+from __future__ import annotations
+
 import csv
 import json
 import math
+import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from cvt_fmu.dynamics import DynamicParameters
-from cvt_fmu.fmu_slave import build_model, model_parameters
+from cvt_fmu.interface import cvt_design as _cvt_design
+from cvt_fmu.interface import cvt_interface
+from cvt_fmu.interface import cvt_model as _cvt_model
 
 from .build import fmu_path
-from .chassis import ChassisSlave
-from .clutch import ClutchSlave
-from .controller import RatioControllerSlave, design_ratio_controller
-from .driver import load_cycle
-from .engine import RPM, EngineMap, EngineSlave
+from .chassis import Chassis
+from .clutch import Clutch
+from .controller import RatioController, design_ratio_controller
+from .engine import RPM
 from .master import Component, System, simulate
 from .plots import plot_study
-from .scenario import CONTROLLER_DESIGN_KEYS, SCENARIOS, Scenario, load_scenario
+from .scenario import CONTROLLER_DESIGN_KEYS, Scenario, bundled, load_scenario
 
-__all__ = ["build_system", "controller_design", "cvt_design", "cvt_model", "engine_map", "followable",
-           "ratio_control_errors", "run_study", "run_variant", "stop_time", "summarise", "tolerance_excess",
+__all__ = ["build_system", "controller_design", "cvt_design", "cvt_model", "followable", "ratio_control_errors",
+           "run_study", "run_variant", "stop_time", "summarise", "tolerance_excess", "topology", "limit_warnings",
            "CO2_PER_FUEL", "VARIANTS"]
 
 CO2_PER_FUEL = 3.17  # g CO2 per g gasoline (carbon mass fraction 0.866, complete combustion)
@@ -70,47 +73,61 @@ FINAL_TRANSMISSION = {
 }
 
 
-def engine_map(scenario):
-    """The scenario's engine map (scenarios/engines, with its displacement)."""
-    return EngineMap.saturn(SCENARIOS / "engines", {**_defaults(EngineSlave), **scenario.engine}["displacement_L"])
-
-
-def _defaults(cls):
-    return {name: default for name, default, *_ in cls.PARAMETERS}
+def topology(variant: str) -> tuple[dict, list]:
+    """(components: instance name -> kind, connections: (target, input) <- (source, output)) of a variant, from
+    vehicle/topology.toml."""
+    if variant not in VARIANTS:
+        raise ValueError(f"variant = {variant!r} is not one of {', '.join(VARIANTS)}")
+    data = tomllib.loads((Path(__file__).parent / "topology.toml").read_text())
+    components = {**data["common"]["components"], **data[variant]["components"]}
+    connections = [(tuple(t.split(".", 1)), tuple(s.split(".", 1)))
+                   for t, s in data["common"]["connections"] + data[variant]["connections"]]
+    return components, connections
 
 
 def controller_design(scenario):
     """python-control design of the ratio controller for the scenario (see vehicle/controller.py)."""
-    clutch = {**_defaults(ClutchSlave), **scenario.clutch}
-    ctl = {**_defaults(RatioControllerSlave), **scenario.controller}
-    cvt_defaults = DynamicParameters()
+    clutch = Clutch.interface.resolve(scenario.clutch)
+    ctl = RatioController.interface.resolve({k: v for k, v in scenario.controller.items()
+                                             if k not in CONTROLLER_DESIGN_KEYS})
+    _, dynamic, _ = cvt_design(scenario)
     targets = {k: scenario.controller[k] for k in CONTROLLER_DESIGN_KEYS if k in scenario.controller}
     return design_ratio_controller(
-        engine_map(scenario), scenario.step_s, engine_inertia_kg_m2=clutch["engine_inertia_kg_m2"],
+        scenario.engine_map(), scenario.step_s, engine_inertia_kg_m2=clutch["engine_inertia_kg_m2"],
         damper_stiffness_Nm_per_rad=clutch["damper_stiffness_Nm_per_rad"],
         damper_damping_Nms_per_rad=clutch["damper_damping_Nms_per_rad"],
-        actuator_time_constant_s=scenario.cvt.get("actuator_time_constant_s", cvt_defaults.actuator_time_constant_s),
+        actuator_time_constant_s=dynamic.actuator_time_constant_s,
         min_engine_speed_rpm=ctl["min_engine_speed_rpm"], max_engine_speed_rpm=ctl["max_engine_speed_rpm"], **targets)
 
 
-def _driver_start(scenario):
-    """The driver's start values: the cycle, and the car's road load as its estimates (unless [driver] says)."""
-    v = {**_defaults(ChassisSlave), **scenario.vehicle}
-    start = {key: v[key] for key in ("mass_kg", "wheel_inertia_kg_m2", "wheel_radius_m", "rolling_resistance",
-                                     "air_density_kg_m3", "gravity_m_s2", "max_brake_force_N")}
-    start.update(cycle=scenario.cycle, drag_area_m2=v["drag_coefficient"] * v["frontal_area_m2"])
-    start.update(scenario.driver)
-    return start
-
-
-def _controller_start(scenario):
-    """The controller FMU's start values: the discretised design, the ratio range of the scenario's CVT and its
-    engine's displacement unless [controller] says otherwise, and the runtime keys of [controller]."""
-    a, b, c, d = controller_design(scenario).discrete
-    start = {"controller_a": a, "controller_b": b, "controller_c": c, "controller_d": d,
-             "displacement_L": engine_map(scenario).displacement_L}
-    start.update({k: v for k, v in scenario.controller.items() if k not in CONTROLLER_DESIGN_KEYS})
-    start["ratio_min"], start["ratio_max"] = _command_range(scenario)
+def _start_values(scenario, variant):
+    """Start values of every component of a variant (instance name -> dict)."""
+    v = Chassis.interface.resolve(scenario.vehicle)
+    driver = {key: v[key] for key in ("mass_kg", "wheel_inertia_kg_m2", "wheel_radius_m", "rolling_resistance",
+                                      "air_density_kg_m3", "gravity_m_s2", "max_brake_force_N")}
+    driver.update(cycle=scenario.cycle, drag_area_m2=v["drag_coefficient"] * v["frontal_area_m2"], **scenario.driver)
+    vehicle = dict(scenario.vehicle)
+    start = {"driver": driver, "engine": scenario.engine_parameters, "clutch": dict(scenario.clutch)}
+    lo, hi = cvt_design(scenario)[0].ratio_range
+    if variant == "stepped":
+        params = dict(scenario.stepped)
+        if "final_drive_ratio" in params:
+            vehicle["final_drive_ratio"] = params.pop("final_drive_ratio")
+        start["transmission"] = {"mode": 1, **params}
+    elif variant == "cvt":  # the structural parameters are the FMU's build (fixed in a native FMU)
+        structural = {v.name for v in cvt_interface(scenario.variator).parameters if v.structural}
+        start["transmission"] = {"initial_ideal_ratio": lo, **{k: v for k, v in scenario.cvt_parameters.items()
+                                                               if k not in structural}}
+    else:
+        start["transmission"] = {"mode": 0, "ratio_min": lo, "ratio_max": hi, "initial_ratio": lo,
+                                 **scenario.ideal_cvt}
+    if variant != "stepped":
+        a, b, c, d = controller_design(scenario).discrete
+        start["controller"] = {"controller_a": a, "controller_b": b, "controller_c": c, "controller_d": d,
+                               "displacement_L": scenario.engine_map().displacement_L,
+                               **{k: v for k, v in scenario.controller.items() if k not in CONTROLLER_DESIGN_KEYS}}
+        start["controller"]["ratio_min"], start["controller"]["ratio_max"] = _command_range(scenario)
+    start["chassis"] = vehicle
     return start
 
 
@@ -120,78 +137,48 @@ def _command_range(scenario):
     return scenario.controller.get("ratio_min", lo), scenario.controller.get("ratio_max", hi)
 
 
+def _fmu(scenario, kind):
+    if kind == "cvt":
+        return fmu_path("cvt", variator=scenario.variator, values=scenario.cvt_parameters,
+                        runtime=scenario.cvt_runtime)
+    if kind in ("engine", "controller"):
+        return fmu_path(kind, engine_map=scenario.engine_map_files)
+    if kind == "driver":
+        return fmu_path(kind, cycles=sorted({*map(str, (bundled() / "cycles").glob("*.csv")), scenario.cycle_file}))
+    return fmu_path(kind)
+
+
 def build_system(scenario, variant):
-    """The System (FMUs, start values, connections) of one variant of the scenario."""
-    if variant not in VARIANTS:
-        raise ValueError(f"variant = {variant!r} is not one of {', '.join(VARIANTS)}")
-    vehicle = dict(scenario.vehicle)
-    components = {
-        "driver": Component(str(fmu_path("driver")), _driver_start(scenario)),
-        "engine": Component(str(fmu_path("engine")), dict(scenario.engine)),
-        "clutch": Component(str(fmu_path("clutch")), dict(scenario.clutch)),
-    }
-    connections = [
-        (("driver", "vehicle_speed_m_s"), ("chassis", "speed_m_s")),
-        (("engine", "engine_speed_rad_s"), ("clutch", "engine_speed_rad_s")),
-        (("clutch", "engine_torque_Nm"), ("engine", "engine_torque_Nm")),
-        (("clutch", "transmission_speed_rad_s"), ("transmission", "input_speed_rad_s")),
-        (("transmission", "input_torque_Nm"), ("clutch", "clutch_torque_Nm")),
-        (("transmission", "load_speed_rad_s"), ("chassis", "final_drive_speed_rad_s")),
-        (("chassis", "drive_torque_Nm"), ("transmission", "output_torque_Nm")),
-        (("chassis", "brake_command"), ("driver", "brake_command")),
-    ]
-    if variant == "stepped":
-        params = dict(scenario.stepped)
-        if "final_drive_ratio" in params:
-            vehicle["final_drive_ratio"] = params.pop("final_drive_ratio")
-        components["transmission"] = Component(str(fmu_path("transmission")), {"mode": 1, **params})
-        connections += [(("transmission", "accelerator_pedal"), ("driver", "accelerator_pedal")),
-                        (("engine", "accelerator_pedal"), ("driver", "accelerator_pedal"))]
-    else:
-        lo, hi = cvt_design(scenario)[0].ratio_range
-        if variant == "cvt":
-            start = {"initial_ideal_ratio": lo, **scenario.cvt_parameters}
-            components["transmission"] = Component(str(fmu_path(f"cvt-{scenario.variator}")), start)
-        else:
-            params = {"mode": 0, "ratio_min": lo, "ratio_max": hi, "initial_ratio": lo, **scenario.ideal_cvt}
-            components["transmission"] = Component(str(fmu_path("transmission")), params)
-        components["controller"] = Component(str(fmu_path("controller")), _controller_start(scenario))
-        connections += [
-            (("transmission", "ratio_command"), ("controller", "ratio_command")),
-            (("controller", "accelerator_pedal"), ("driver", "accelerator_pedal")),
-            (("engine", "accelerator_pedal"), ("controller", "throttle")),
-            (("controller", "engine_speed_rad_s"), ("clutch", "engine_speed_rad_s")),
-            (("controller", "output_speed_rad_s"), ("chassis", "final_drive_speed_rad_s")),
-        ]
-    components["chassis"] = Component(str(fmu_path("chassis")), vehicle)
-    return System(components, connections)
+    """The System (FMUs, start values, connections) of one variant of the scenario (topology: vehicle/topology.toml)."""
+    kinds, connections = topology(variant)
+    start = _start_values(scenario, variant)
+    return System({name: Component(str(_fmu(scenario, kind)), start[name]) for name, kind in kinds.items()},
+                  connections)
 
 
 def cvt_model(scenario):
     """The scenario's DynamicCVT, as its FMU builds it; computing it here (on all CPUs) leaves its contact tables
-    in the disk cache, where the FMU finds them."""
-    return build_model(scenario.variator, scenario.cvt_parameters)
+    in the disk cache, where the FMU build finds them."""
+    return _cvt_model(scenario.variator, scenario.cvt_parameters)
 
 
 def cvt_design(scenario):
-    """(Variator, DynamicParameters) of the scenario's CVT, without its contact tables."""
-    return model_parameters(scenario.variator, scenario.cvt_parameters)
+    """(Variator, DynamicParameters, initial state) of the scenario's CVT, without its contact tables."""
+    return _cvt_design(scenario.variator, scenario.cvt_parameters)
 
 
 def stop_time(scenario):
     """End of the simulation [s]: the cycle's duration, or the scenario's stop_time_s if shorter."""
-    times, _ = load_cycle(SCENARIOS / "cycles" / f"{scenario.cycle}.csv")
-    return times[-1] if scenario.stop_time_s is None else min(scenario.stop_time_s, times[-1])
+    duration = scenario.load_cycle().duration_s
+    return duration if scenario.stop_time_s is None else min(scenario.stop_time_s, duration)
 
 
 def run_variant(scenario, variant, progress=False):
     """Simulate one variant over the scenario's cycle; returns the SimulationResult."""
-    if variant == "cvt":
-        cvt_model(scenario)  # computes missing contact tables on all CPUs (the FMU would use one)
     kind = "cvt" if variant == "cvt" else "baseline"
     record = RECORD["common"] + RECORD[variant] + FINAL + [f"transmission.{v}" for v in FINAL_TRANSMISSION[kind]]
     return simulate(build_system(scenario, variant), stop_time(scenario), scenario.step_s, record,
-                    scenario.record_interval_s, progress=progress)
+                    scenario.record_interval_s, progress=f"{scenario.cycle}, {variant}" if progress else False)
 
 
 def summarise(scenario, variant, result):
@@ -231,7 +218,8 @@ def summarise(scenario, variant, result):
     target, speed = result.values["driver.target_speed_kmh"], result.values["chassis.speed_kmh"]
     err = target - speed
     free = followable(result, scenario.record_interval_s)
-    excess = tolerance_excess(result.time, speed, *load_cycle(SCENARIOS / "cycles" / f"{scenario.cycle}.csv"))
+    cycle = scenario.load_cycle()
+    excess = tolerance_excess(result.time, speed, cycle.times, cycle.speeds_m_s)
     out = {
         "scenario": scenario.name, "variant": variant, "cycle": scenario.cycle, "distance_km": dist_km,
         "fuel_g": fuel_g, "fuel_L_per_100km": per_km / 1e3 / density * 100.0,
@@ -305,25 +293,49 @@ def _write_series(path, result):
             w.writerow([f"{t:.4g}", *(f"{result.values[key][k]:.7g}" for key in keys)])
 
 
+def limit_warnings(summary: dict) -> list[str]:
+    """What a run's summary shows beyond the limits the study holds itself to: the speed tolerance where the car
+    can follow, the CVT's traction safety factor (gross slip), the energy balance (0.5 %)."""
+    out = []
+    for variant, s in summary["variants"].items():
+        outside = s["speed_tolerance"]["time_outside_where_followable_s"]
+        if outside > 0:
+            out.append(f"{variant}: {outside:.1f} s outside the speed tolerance where the car can follow")
+        balance = s["energy_balance"]["work_minus_downstream_relative"]
+        if abs(balance) > 5e-3:
+            out.append(f"{variant}: the energy balance misses by {100 * balance:+.2f} % (limit 0.5 %: shorten step_s)")
+        if s.get("cvt_min_traction_safety_factor", math.inf) < 1.0:
+            out.append(f"{variant}: gross slip, the CVT's traction safety factor fell to "
+                       f"{s['cvt_min_traction_safety_factor']:.3f} while carrying power")
+    return out
+
+
 def run_study(scenario, out_dir, baselines=True, progress=False):
-    """Run the scenario (and its baselines), write series, summary and plots to ``out_dir``; return the summary."""
+    """Run the scenario (and its baselines), write series, summary and plots to ``out_dir``; return the summary.
+
+    Nothing is written unless every variant ran; the summary's ``warnings`` name the limits a run broke
+    (:func:`limit_warnings`).
+    """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     wanted = {"ideal_cvt": scenario.baselines.get("ideal_cvt", True), "stepped": scenario.baselines.get("stepped", True)}
     variants = ["cvt"] + ([v for v in ("ideal_cvt", "stepped") if wanted[v]] if baselines else [])
     results, summary = {}, {"scenario": scenario.name, "source": scenario.source, "variants": {}}
     for variant in variants:
         results[variant] = run_variant(scenario, variant, progress)
         summary["variants"][variant] = summarise(scenario, variant, results[variant])
-        _write_series(out / f"{variant}_timeseries.csv", results[variant])
     cvt = summary["variants"]["cvt"]["fuel_L_per_100km"]
     summary["fuel_effect_percent"] = {f"cvt_vs_{v}": 100.0 * (cvt / summary["variants"][v]["fuel_L_per_100km"] - 1.0)
                                       for v in variants if v != "cvt"}
     summary["controller"] = controller_design(scenario).report()
+    summary["warnings"] = limit_warnings(summary)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for variant, result in results.items():
+        _write_series(out / f"{variant}_timeseries.csv", result)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    engine = engine_map(scenario)
-    min_speed = {**_defaults(RatioControllerSlave), **scenario.controller}["min_engine_speed_rpm"] * RPM
+    engine = scenario.engine_map()
+    min_speed = RatioController.interface.resolve({k: v for k, v in scenario.controller.items() if k not in
+                                                   CONTROLLER_DESIGN_KEYS})["min_engine_speed_rpm"] * RPM
     plot_study(engine, engine.optimal_operating_line(speed_min=min_speed), results, summary, out)
     return summary

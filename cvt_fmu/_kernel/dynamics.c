@@ -1,6 +1,7 @@
 /*
  * Dynamics kernel of the CVT: implicit integration of the disc, roller (ball) and sun speeds with the
- * contact forces interpolated from the EHL tables of cvt_fmu/tables.py.  See docs/dynamics.md.
+ * contact forces interpolated from the EHL tables of cvt_fmu/tables.py.  See docs/dynamics.md; the interface
+ * (inputs, outputs, state, parameters, design scalars) is declared in cvt_kernel.h.
  *
  * Equations (one roller stands for the N identical ones; F_i, M_i act on the roller at contact i):
  *   J_in  dw_in/dt  = T_in - N sum_in (F y + M n.x)
@@ -17,6 +18,9 @@
  * The tilt actuator (first-order lag with a rate limit), the clamping law and the film thickness are
  * advanced explicitly at the start of each substep.
  */
+#include "cvt_kernel.h"
+#include "cvtb.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -25,14 +29,13 @@
 #define NX 4
 #define PI_4 0.78539816339744830962
 #define LN10 2.30258509299404568402
+#define MAX_SUBSTEPS 100000      /* largest number of internal steps in one call (the step is rejected beyond) */
+#define MAX_SPEED 1e5            /* [rad/s]: a state beyond it is not credible and the step is rejected */
+#define SLIP_MIN_ROLLING 0.5     /* [m/s]: below this rolling speed the creep limit says nothing about traction */
 
-enum { S_W_IN, S_W_ROLLER, S_W_IDLER, S_W_OUT, S_TWIST, S_TILT, S_E_IN, S_E_OUT, S_E_SLIP, S_E_SPIN, S_E_BEARING,
-       S_E_DAMPING, S_E0, N_STATE };
-enum { I_TORQUE, I_LOAD_SPEED, I_RATIO, I_NORMAL_FORCE, N_INPUT };
-enum { O_W_IN, O_TORQUE_OUT, O_W_OUT, O_W_ROLLER, O_W_IDLER, O_RATIO, O_IDEAL_RATIO, O_TILT, O_EFF, O_EFF_SPEED,
-       O_EFF_TORQUE, O_P_SLIP, O_P_SPIN, O_P_BEARING, O_CREEP_IN, O_CREEP_IDLER, O_CREEP_OUT, O_PMAX, O_SAFETY,
-       O_RESERVE, O_FN, O_CLAMP, O_SATURATED, O_E_IN, O_E_OUT, O_E_SLIP, O_E_SPIN, O_E_BEARING, O_E_DAMPING, O_E_KIN,
-       O_E_ELASTIC, O_E_RESIDUAL, O_P_IN, O_P_OUT, N_OUTPUT };
+#ifndef CVT_BUILD_HASH
+#define CVT_BUILD_HASH "unknown"
+#endif
 
 typedef struct {
     int body;                   /* 0 input, 1 output, 2 idler */
@@ -47,7 +50,7 @@ typedef struct {
     const double *geometry;     /* [ng][4]: y, a, n.x, n.d */
 } Contact;
 
-typedef struct {
+struct CvtModel {
     int ncontacts;
     Contact contact[MAXC];
     int ng;
@@ -67,12 +70,28 @@ typedef struct {
     double act_tau, act_rate;   /* tilt actuator time constant [s] and rate limit [rad/s] */
     double max_creep;
     double max_step;            /* largest internal step [s] */
-} Model;
+};
 
-int cvt_sizes(int *n_state, int *n_input, int *n_output) {
-    *n_state = N_STATE; *n_input = N_INPUT; *n_output = N_OUTPUT;
-    return (int)sizeof(Model);
+#define CVT_NAME_ITEM(name) #name,
+static const char *const INPUT_NAMES[] = {CVT_INPUTS(CVT_NAME_ITEM) NULL};
+static const char *const OUTPUT_NAMES[] = {CVT_OUTPUTS(CVT_NAME_ITEM) NULL};
+static const char *const STATE_NAMES[] = {CVT_STATES(CVT_NAME_ITEM) NULL};
+static const char *const PARAMETER_NAMES[] = {CVT_PARAMETERS(CVT_NAME_ITEM) NULL};
+static const char *const DESIGN_NAMES[] = {CVT_DESIGN(CVT_NAME_ITEM) NULL};
+static const char *const GRID_NAMES[] = {CVT_GRID(CVT_NAME_ITEM) NULL};
+#undef CVT_NAME_ITEM
+
+const char *cvt_layout(int kind, int i) {
+    static const char *const *const lists[] = {INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, PARAMETER_NAMES, DESIGN_NAMES,
+                                               GRID_NAMES};
+    static const int sizes[] = {CVT_N_INPUT, CVT_N_OUTPUT, CVT_N_STATE, CVT_N_PARAMETER, CVT_N_DESIGN, CVT_N_GRID};
+    if (kind < 0 || kind > CVT_LAYOUT_GRID || i < 0 || i >= sizes[kind]) return NULL;
+    return lists[kind][i];
 }
+
+size_t cvt_model_size(void) { return sizeof(CvtModel); }
+
+const char *cvt_build_hash(void) { return CVT_BUILD_HASH; }
 
 /* ---------------------------------------------------------------- interpolation helpers */
 static int locate(double x, double x0, double dx, int n, double *t) {
@@ -131,7 +150,7 @@ static void patch(const Contact *c, const double *tab, double lr, double beta, d
 /* traction force and spin moment of one contact, with d/dc and d/ds, at creep velocity c and spin rate s */
 typedef struct { double f, m, fc, fs, mc, ms, pmax, flim; } Traction;
 
-static void traction_corner(const Contact *c, int k, int l, double u_roll, const Model *mdl, double cv, double s,
+static void traction_corner(const Contact *c, int k, int l, double u_roll, const CvtModel *mdl, double cv, double s,
                             Traction *out) {
     const double *sc = c->scalars + ((size_t)k * c->nl + l) * 5;
     const double *nw = c->newtonian + ((size_t)k * c->nl + l) * 2;
@@ -165,7 +184,7 @@ static void traction_corner(const Contact *c, int k, int l, double u_roll, const
 }
 
 /* bilinear combination over the (tilt, log load) nodes of the contact */
-static void traction(const Model *m, const Contact *c, double tilt, double log_fn, double u_roll, double cv, double s,
+static void traction(const CvtModel *m, const Contact *c, double tilt, double log_fn, double u_roll, double cv, double s,
                      Traction *out) {
     double tk, tl, w[4];
     int k = locate_nodes(tilt, c->tilts, c->nk, &tk), l = locate_nodes(log_fn, c->log_loads, c->nl, &tl), n, a, b;
@@ -200,13 +219,13 @@ static double palmgren0(double c0, double x, double b, double w, double *dw) {
     return 160.0 * c0;
 }
 
-static double ideal_ratio_at(const Model *m, double tilt) {
+static double ideal_ratio_at(const CvtModel *m, double tilt) {
     double t;
     int k = locate(tilt, m->g0, m->dg, m->ng, &t);
     return m->ideal_ratio[k] * (1 - t) + m->ideal_ratio[k + 1] * t;
 }
 
-static double tilt_for_ratio(const Model *m, double r, int *saturated) {
+static double tilt_for_ratio(const CvtModel *m, double r, int *saturated) {
     int lo = 0, hi = m->ng - 1;
     *saturated = 0;
     if (r <= m->ideal_ratio[0]) { *saturated = r < m->ideal_ratio[0] * (1.0 - 1e-12); return m->g0; }
@@ -218,12 +237,14 @@ static double tilt_for_ratio(const Model *m, double r, int *saturated) {
     return m->g0 + m->dg * (lo + (r - m->ideal_ratio[lo]) / (m->ideal_ratio[hi] - m->ideal_ratio[lo]));
 }
 
-static double normal_force(const Model *m, const double *in) {
+/* normal force of the input contact from the clamping law, limited to the tables' range (*limited set when it was) */
+static double normal_force(const CvtModel *m, const double *in, int *limited) {
     double fn = m->clamp_mode == 0 ? m->fn_const
-              : m->clamp_mode == 1 ? m->fn_preload + m->fn_gain * fabs(in[I_TORQUE]) : in[I_NORMAL_FORCE];
+              : m->clamp_mode == 1 ? m->fn_preload + m->fn_gain * fabs(in[IN_input_torque_Nm]) : in[IN_normal_force_command_N];
+    *limited = 0;
     if (m->clamp_mode != 0) {
-        if (fn < m->fn_min) fn = m->fn_min;
-        if (fn > m->fn_max) fn = m->fn_max;
+        if (fn < m->fn_min) { fn = m->fn_min; *limited = 1; }
+        if (fn > m->fn_max) { fn = m->fn_max; *limited = 1; }
     }
     return fn;
 }
@@ -233,12 +254,13 @@ static int body_index(int body) { return body == 0 ? 0 : body == 1 ? 3 : 2; }
 
 typedef struct {
     double tilt, log_fn, fn, geo[MAXC][4], u[MAXC], w_load, torque_in, w_rel0, twist0, h;
+    int fn_limited;
     Traction tr[MAXC];
     double c[MAXC], s[MAXC];
     double bearing_roller, bearing_idler;  /* signed bearing torques opposing the rotation [N m] */
 } Step;
 
-static void contact_state(const Model *m, const Step *st, const double *x, int i, double *cv, double *s) {
+static void contact_state(const CvtModel *m, const Step *st, const double *x, int i, double *cv, double *s) {
     const double *g = st->geo[i];
     double wb = x[body_index(m->contact[i].body)], wr = x[1];
     *cv = wb * g[0] - wr * g[1];
@@ -246,7 +268,7 @@ static void contact_state(const Model *m, const Step *st, const double *x, int i
 }
 
 /* residual R(x) and Jacobian of the backward-Euler equations; fills the contact and bearing data of st */
-static void residual(const Model *m, Step *st, const double *x0, const double *x, double R[NX], double Jac[NX][NX],
+static void residual(const CvtModel *m, Step *st, const double *x0, const double *x, double R[NX], double Jac[NX][NX],
                      double noise[NX]) {
     double N = m->n_rollers, h = st->h, jin[NX] = {m->j_in, m->j_roller, m->j_idler, m->j_out}, dsg, t, dt0;
     double load = 0.0, thrust = 0.0, eps = 2.3e-16;
@@ -347,38 +369,38 @@ static double scaled_norm(const double R[NX], const double scale[NX]) {
 }
 
 /* tilt actuator: exact first-order lag towards the commanded tilt, then the rate limit */
-static double actuator(const Model *m, double tilt, const double *in, double h, int *saturated) {
-    double target = tilt_for_ratio(m, in[I_RATIO], saturated);
+static double actuator(const CvtModel *m, double tilt, const double *in, double h, int *saturated) {
+    double target = tilt_for_ratio(m, in[IN_ratio_command], saturated);
     double next = m->act_tau > 0.0 ? target + (tilt - target) * exp(-h / m->act_tau) : target;
     if (next - tilt > m->act_rate * h) next = tilt + m->act_rate * h;
     if (tilt - next > m->act_rate * h) next = tilt - m->act_rate * h;
     return next;
 }
 
-static void prepare(const Model *m, const double *state, const double *in, double tilt, double h, Step *st) {
+static void prepare(const CvtModel *m, const double *state, const double *in, double tilt, double h, Step *st) {
     int i, q, k;
     double t;
     st->tilt = tilt;
     st->h = h;
-    st->fn = normal_force(m, in);
+    st->fn = normal_force(m, in, &st->fn_limited);
     st->log_fn = log10(st->fn);
-    st->torque_in = in[I_TORQUE];
-    st->w_load = in[I_LOAD_SPEED];
-    st->twist0 = state[S_TWIST];
-    st->w_rel0 = m->out_sign * state[S_W_OUT] - in[I_LOAD_SPEED];
+    st->torque_in = in[IN_input_torque_Nm];
+    st->w_load = in[IN_load_speed_rad_s];
+    st->twist0 = state[ST_twist];
+    st->w_rel0 = m->out_sign * state[ST_w_out] - in[IN_load_speed_rad_s];
     k = locate(tilt, m->g0, m->dg, m->ng, &t);
     for (i = 0; i < m->ncontacts; i++) {
         for (q = 0; q < 4; q++) st->geo[i][q] = lerp_row(m->contact[i].geometry, 4, k, t, q);
         /* film from the speeds at the start of the substep (lagged: the film changes slowly) */
         st->u[i] = 0.5 * (fabs(state[body_index(m->contact[i].body)] * st->geo[i][0])
-                          + fabs(state[S_W_ROLLER] * st->geo[i][1]));
+                          + fabs(state[ST_w_roller] * st->geo[i][1]));
     }
 }
 
-static double stored_energy(const Model *m, const double *s) {
-    return 0.5 * (m->j_in * s[S_W_IN] * s[S_W_IN] + m->n_rollers * m->j_roller * s[S_W_ROLLER] * s[S_W_ROLLER]
-                  + m->j_idler * s[S_W_IDLER] * s[S_W_IDLER] + m->j_out * s[S_W_OUT] * s[S_W_OUT]
-                  + m->shaft_k * s[S_TWIST] * s[S_TWIST]);
+static double stored_energy(const CvtModel *m, const double *s) {
+    return 0.5 * (m->j_in * s[ST_w_in] * s[ST_w_in] + m->n_rollers * m->j_roller * s[ST_w_roller] * s[ST_w_roller]
+                  + m->j_idler * s[ST_w_idler] * s[ST_w_idler] + m->j_out * s[ST_w_out] * s[ST_w_out]
+                  + m->shaft_k * s[ST_twist] * s[ST_twist]);
 }
 
 /* converged when every residual is below 1e-13 of its torque scale or within a small multiple of its
@@ -391,12 +413,12 @@ static int converged(const double R[NX], const double scale[NX], const double no
 }
 
 /* one backward-Euler substep; returns 0 on success */
-static int substep(const Model *m, double *state, const double *in, double h, int *saturated, char *msg, int len) {
+static int substep(const CvtModel *m, double *state, const double *in, double h, int *saturated, char *msg, int len) {
     Step st;
-    double x0[NX] = {state[S_W_IN], state[S_W_ROLLER], state[S_W_IDLER], state[S_W_OUT]}, x[NX], R[NX], Jac[NX][NX];
+    double x0[NX] = {state[ST_w_in], state[ST_w_roller], state[ST_w_idler], state[ST_w_out]}, x[NX], R[NX], Jac[NX][NX];
     double dx[NX], scale[NX], noise[NX], ts, res, N = m->n_rollers;
     int it, a, i;
-    prepare(m, state, in, actuator(m, state[S_TILT], in, h, saturated), h, &st);
+    prepare(m, state, in, actuator(m, state[ST_tilt], in, h, saturated), h, &st);
     memcpy(x, x0, sizeof(x));
     residual(m, &st, x0, x, R, Jac, noise);
     /* torque scale: the input contact's limiting traction at its body radius, for all rollers */
@@ -446,35 +468,39 @@ static int substep(const Model *m, double *state, const double *in, double h, in
             slip += N * st.tr[i].f * cm * h;
             spin += N * st.tr[i].m * sm * h;
         }
-        state[S_E_IN] += st.torque_in * mid[0] * h;
-        state[S_E_OUT] += t_shaft * st.w_load * h;
-        state[S_E_SLIP] += slip;
-        state[S_E_SPIN] += spin;
-        state[S_E_BEARING] += (N * st.bearing_roller * mid[1] + st.bearing_idler * mid[2]) * h;
-        state[S_E_DAMPING] += m->shaft_d * wrel * wrel_mid * h;
-        state[S_W_IN] = x[0]; state[S_W_ROLLER] = x[1]; state[S_W_IDLER] = x[2]; state[S_W_OUT] = x[3];
-        state[S_TWIST] = twist;
-        state[S_TILT] = st.tilt;
+        state[ST_e_in] += st.torque_in * mid[0] * h;
+        state[ST_e_out] += t_shaft * st.w_load * h;
+        state[ST_e_slip] += slip;
+        state[ST_e_spin] += spin;
+        state[ST_e_bearing] += (N * st.bearing_roller * mid[1] + st.bearing_idler * mid[2]) * h;
+        state[ST_e_damping] += m->shaft_d * wrel * wrel_mid * h;
+        state[ST_w_in] = x[0]; state[ST_w_roller] = x[1]; state[ST_w_idler] = x[2]; state[ST_w_out] = x[3];
+        state[ST_twist] = twist;
+        state[ST_tilt] = st.tilt;
     }
     return 0;
 }
 
 /* outputs at the present state (forces re-evaluated there) */
-static void outputs(const Model *m, const double *state, const double *in, int saturated, double *out) {
+static void outputs(const CvtModel *m, const double *state, const double *in, int saturated, double *out) {
     Step st;
-    double x[NX] = {state[S_W_IN], state[S_W_ROLLER], state[S_W_IDLER], state[S_W_OUT]}, R[NX], Jac[NX][NX];
-    double N = m->n_rollers, p_slip = 0, p_spin = 0, p_bear, sf = 1e300, pmax = 0, tt, noise[NX];
-    double creeps[3] = {0, 0, 0}, sig = m->out_sign, ratio, ideal, p_in, p_out_disc, absorbed, eff;
+    double x[NX] = {state[ST_w_in], state[ST_w_roller], state[ST_w_idler], state[ST_w_out]}, R[NX], Jac[NX][NX];
+    double N = m->n_rollers, p_slip = 0, p_spin = 0, p_bear, sf = 1e300, sf_rolling = 1e300, pmax = 0, tt, noise[NX];
+    double creeps[3] = {0, 0, 0}, sig = m->out_sign, ratio, ideal, p_in, absorbed, eff, p_ci = 0, p_co = 0;
     int i, k;
-    prepare(m, state, in, state[S_TILT], 1.0, &st);
+    prepare(m, state, in, state[ST_tilt], 1.0, &st);
     residual(m, &st, x, x, R, Jac, noise);  /* x0 = x: only the forces */
     for (i = 0; i < m->ncontacts; i++) {
         const Contact *c = &m->contact[i];
         const double *g = st.geo[i];
         double vb = x[body_index(c->body)] * g[0], vr = x[1] * g[1], lim;
+        double body_power = N * (st.tr[i].f * g[0] + st.tr[i].m * g[2]) * x[body_index(c->body)];
         Traction cap;
         p_slip += N * st.tr[i].f * st.c[i];
         p_spin += N * st.tr[i].m * st.s[i];
+        /* power the contacts take from the input disc and give to the output disc (no inertia terms) */
+        if (c->body == 0) p_ci += body_power;
+        if (c->body == 1) p_co -= body_power;
         if (st.tr[i].pmax > pmax) pmax = st.tr[i].pmax;
         /* creep coefficient as in the papers: (driving - driven) / driving surface speed */
         if (c->body == 0) creeps[0] = fabs(vb) > 1e-9 ? 1.0 - fabs(vr) / fabs(vb) : 0.0;
@@ -482,104 +508,303 @@ static void outputs(const Model *m, const double *state, const double *in, int s
         /* traction safety factor: traction at the creep limit (same spin, film) over the present one */
         lim = m->max_creep * (c->body == 0 ? fabs(vb) : fabs(vr));
         if (fabs(st.tr[i].f) > 1e-9 * st.tr[i].flim && lim > 0.0) {
+            double ratio;
             traction(m, c, st.tilt, st.log_fn, st.u[i], st.tr[i].f > 0 ? lim : -lim, st.s[i], &cap);
-            if (fabs(cap.f) / fabs(st.tr[i].f) < sf) sf = fabs(cap.f) / fabs(st.tr[i].f);
+            ratio = fabs(cap.f) / fabs(st.tr[i].f);
+            if (ratio < sf) sf = ratio;
+            if (st.u[i] > SLIP_MIN_ROLLING && ratio < sf_rolling) sf_rolling = ratio;
         }
     }
     p_bear = N * st.bearing_roller * x[1] + st.bearing_idler * x[2];
     ideal = ideal_ratio_at(m, st.tilt);
     ratio = fabs(x[0]) > 1e-9 ? sig * x[3] / x[0] : ideal;
-    p_in = in[I_TORQUE] * x[0];
-    p_out_disc = p_in - p_slip - p_spin - p_bear;  /* power the variator passes on at this state, without inertia */
-    absorbed = (p_in > 0 ? p_in : 0) + (p_out_disc < 0 ? -p_out_disc : 0);
-    eff = absorbed > 0 ? ((p_out_disc > 0 ? p_out_disc : 0) + (p_in < 0 ? -p_in : 0)) / absorbed : 0.0;
-    out[O_W_IN] = x[0];
-    out[O_TORQUE_OUT] = m->shaft_k * state[S_TWIST] + m->shaft_d * (sig * x[3] - in[I_LOAD_SPEED]);
-    out[O_W_OUT] = sig * x[3];
-    out[O_W_ROLLER] = x[1];
-    out[O_W_IDLER] = x[2];
-    out[O_RATIO] = ratio;
-    out[O_IDEAL_RATIO] = ideal;
-    out[O_TILT] = st.tilt;
-    out[O_EFF] = eff;
-    out[O_EFF_SPEED] = ideal > 0 && ratio > 0 ? (p_in >= 0 ? ratio / ideal : ideal / ratio) : 0.0;
-    out[O_EFF_TORQUE] = out[O_EFF_SPEED] > 0 ? eff / out[O_EFF_SPEED] : 0.0;
-    out[O_P_SLIP] = p_slip; out[O_P_SPIN] = p_spin; out[O_P_BEARING] = p_bear;
-    out[O_CREEP_IN] = creeps[0]; out[O_CREEP_OUT] = creeps[1]; out[O_CREEP_IDLER] = creeps[2];
-    out[O_PMAX] = pmax;
-    out[O_SAFETY] = sf < 1e300 ? sf : 1e6;
-    out[O_RESERVE] = 1.0 - 1.0 / out[O_SAFETY];
-    out[O_FN] = st.fn;
+    p_in = in[IN_input_torque_Nm] * x[0];
+    /* efficiency of the variator: delivered over absorbed power of the contacts (Carbone eq 25, planetary eq 35);
+       in steady state the contacts' input power is the shaft's; in gross slip it falls with the power ratio */
+    absorbed = (p_ci > 0 ? p_ci : 0) + (p_co < 0 ? -p_co : 0);
+    eff = absorbed > 0 ? ((p_co > 0 ? p_co : 0) + (p_ci < 0 ? -p_ci : 0)) / absorbed : 0.0;
+    out[OUT_input_speed_rad_s] = x[0];
+    out[OUT_output_torque_Nm] = m->shaft_k * state[ST_twist] + m->shaft_d * (sig * x[3] - in[IN_load_speed_rad_s]);
+    out[OUT_output_speed_rad_s] = sig * x[3];
+    out[OUT_roller_speed_rad_s] = x[1];
+    out[OUT_idler_speed_rad_s] = x[2];
+    out[OUT_actual_ratio] = ratio;
+    out[OUT_ideal_ratio] = ideal;
+    out[OUT_tilt_angle_rad] = st.tilt;
+    out[OUT_efficiency] = eff;
+    out[OUT_speed_efficiency] = ideal > 0 && ratio > 0 ? (p_ci >= 0 ? ratio / ideal : ideal / ratio) : 0.0;
+    out[OUT_torque_efficiency] = out[OUT_speed_efficiency] > 0 ? eff / out[OUT_speed_efficiency] : 0.0;
+    out[OUT_loss_slip_W] = p_slip; out[OUT_loss_spin_W] = p_spin; out[OUT_loss_bearing_W] = p_bear;
+    out[OUT_creep_input] = creeps[0]; out[OUT_creep_output] = creeps[1]; out[OUT_creep_idler] = creeps[2];
+    out[OUT_max_pressure_Pa] = pmax;
+    out[OUT_traction_safety_factor] = sf < 1e300 ? sf : 1e6;
+    out[OUT_traction_reserve] = 1.0 - 1.0 / out[OUT_traction_safety_factor];
+    out[OUT_contact_normal_force_N] = st.fn;
     k = locate(st.tilt, m->g0, m->dg, m->ng, &tt);
-    out[O_CLAMP] = st.fn * (m->clamping_factor[k] * (1 - tt) + m->clamping_factor[k + 1] * tt);
-    out[O_SATURATED] = saturated;
-    out[O_E_IN] = state[S_E_IN]; out[O_E_OUT] = state[S_E_OUT]; out[O_E_SLIP] = state[S_E_SLIP];
-    out[O_E_SPIN] = state[S_E_SPIN]; out[O_E_BEARING] = state[S_E_BEARING]; out[O_E_DAMPING] = state[S_E_DAMPING];
-    out[O_E_ELASTIC] = 0.5 * m->shaft_k * state[S_TWIST] * state[S_TWIST];
-    out[O_E_KIN] = stored_energy(m, state) - out[O_E_ELASTIC];
-    out[O_E_RESIDUAL] = state[S_E_IN] - state[S_E_OUT] - state[S_E_SLIP] - state[S_E_SPIN] - state[S_E_BEARING]
-                        - state[S_E_DAMPING] - (stored_energy(m, state) - state[S_E0]);
-    out[O_P_IN] = p_in;
-    out[O_P_OUT] = out[O_TORQUE_OUT] * in[I_LOAD_SPEED];
+    out[OUT_clamping_force_N] = st.fn * (m->clamping_factor[k] * (1 - tt) + m->clamping_factor[k + 1] * tt);
+    out[OUT_ratio_command_saturated] = saturated;
+    out[OUT_energy_input_J] = state[ST_e_in]; out[OUT_energy_output_J] = state[ST_e_out];
+    out[OUT_energy_slip_J] = state[ST_e_slip]; out[OUT_energy_spin_J] = state[ST_e_spin];
+    out[OUT_energy_bearing_J] = state[ST_e_bearing]; out[OUT_energy_shaft_damping_J] = state[ST_e_damping];
+    out[OUT_energy_elastic_J] = 0.5 * m->shaft_k * state[ST_twist] * state[ST_twist];
+    out[OUT_energy_kinetic_J] = stored_energy(m, state) - out[OUT_energy_elastic_J];
+    out[OUT_energy_balance_residual_J] = state[ST_e_in] - state[ST_e_out] - state[ST_e_slip] - state[ST_e_spin]
+                                         - state[ST_e_bearing] - state[ST_e_damping]
+                                         - (stored_energy(m, state) - state[ST_e_stored0]);
+    out[OUT_input_power_W] = p_in;
+    out[OUT_output_power_W] = out[OUT_output_torque_Nm] * in[IN_load_speed_rad_s];
+    out[OUT_gross_slip] = sf_rolling < 1.0 ? 1.0 : 0.0;  /* rolling contacts only: at standstill sf means nothing */
+    out[OUT_normal_force_limited] = st.fn_limited;
 }
 
-/* advance by dt (0: only the outputs); returns 0, or an error code with a message */
-int cvt_step(const Model *m, double *state, const double *in, double dt, double *out, char *msg, int len) {
-    int n, k, saturated = 0, rc;
-    double entry[N_STATE];
+/* a state the integration may end in: finite, speeds within MAX_SPEED, the energy audit at round-off */
+static int credible(const CvtModel *m, const double *s, char *msg, int len) {
+    double scale = 1.0, res;
+    int k;
+    for (k = 0; k < CVT_N_STATE; k++)
+        if (!isfinite(s[k])) { snprintf(msg, len, "the step result is not finite (state %s)", cvt_layout(CVT_LAYOUT_STATE, k)); return 0; }
+    for (k = ST_w_in; k <= ST_w_out; k++)
+        if (fabs(s[k]) > MAX_SPEED) {
+            snprintf(msg, len, "the step would take %s to %g rad/s, beyond the credible %g rad/s",
+                     cvt_layout(CVT_LAYOUT_STATE, k), s[k], MAX_SPEED);
+            return 0;
+        }
+    for (k = ST_e_in; k <= ST_e_damping; k++) scale += fabs(s[k]);
+    scale += stored_energy(m, s) + fabs(s[ST_e_stored0]);
+    res = s[ST_e_in] - s[ST_e_out] - s[ST_e_slip] - s[ST_e_spin] - s[ST_e_bearing] - s[ST_e_damping]
+          - (stored_energy(m, s) - s[ST_e_stored0]);
+    if (fabs(res) > 1e-6 * scale) {
+        snprintf(msg, len, "the step would break the energy balance (residual %.3g J of %.3g J)", res, scale);
+        return 0;
+    }
+    return 1;
+}
+
+/* advance by dt (0: only the outputs); returns 0, or an error code with a message (the state is then unchanged) */
+int cvt_step(const CvtModel *m, double *state, const double *in, double dt, double *out, char *msg, int len) {
+    int n, k, saturated = 0, rc, budget;
+    double entry[CVT_N_STATE];
     msg[0] = 0;
     memcpy(entry, state, sizeof(entry));
-    for (k = 0; k < N_INPUT; k++)
-        if (!isfinite(in[k])) { snprintf(msg, len, "input %d is not finite (%g)", k, in[k]); return 10; }
-    if (m->clamp_mode == 2 && in[I_NORMAL_FORCE] <= 0.0) {
-        snprintf(msg, len, "normal force input %g N must be positive", in[I_NORMAL_FORCE]); return 11;
+    for (k = 0; k < CVT_N_INPUT; k++)
+        if (!isfinite(in[k])) {
+            snprintf(msg, len, "input %s = %g is not finite", cvt_layout(CVT_LAYOUT_INPUT, k), in[k]);
+            return 10;
+        }
+    if (m->clamp_mode == 2 && in[IN_normal_force_command_N] <= 0.0) {
+        snprintf(msg, len, "input normal_force_command_N = %g N must be positive (external clamping)",
+                 in[IN_normal_force_command_N]);
+        return 11;
     }
     if (!(dt >= 0.0) || !isfinite(dt)) { snprintf(msg, len, "communication step %g s is invalid", dt); return 12; }
-    tilt_for_ratio(m, in[I_RATIO], &saturated);
+    if (dt > MAX_SUBSTEPS * m->max_step) {
+        snprintf(msg, len, "communication step %g s needs more than %d internal steps of %g s; take shorter steps",
+                 dt, MAX_SUBSTEPS, m->max_step);
+        return 12;
+    }
+    tilt_for_ratio(m, in[IN_ratio_command], &saturated);
     n = dt > 0.0 ? (int)ceil(dt / m->max_step - 1e-9) : 0;
     if (dt > 0.0 && n < 1) n = 1;
+    budget = 64 * n + 1000;  /* substep attempts, so that repeated halving cannot hang the host */
     for (k = 0; k < n; k++) {
-        /* a substep whose Newton iteration fails is retried as two half steps, recursively */
-        double save[N_STATE], remaining = dt / n, sub = remaining;
+        /* a substep whose Newton iteration fails is retried as two half steps, recursively; after a success the
+           substep grows back */
+        double save[CVT_N_STATE], full = dt / n, remaining = full, sub = full;
         int halvings = 0;
         while (remaining > 0.0) {
             if (sub > remaining) sub = remaining;
             memcpy(save, state, sizeof(save));
-            rc = substep(m, state, in, sub, &saturated, msg, len);
+            rc = --budget < 0 ? 3 : substep(m, state, in, sub, &saturated, msg, len);
+            if (rc == 3) snprintf(msg, len, "too many failed internal steps");
             if (rc != 0) {
                 memcpy(state, save, sizeof(save));
-                if (++halvings > 20) { memcpy(state, entry, sizeof(entry)); return rc; }
+                if (rc == 3 || ++halvings > 20) { memcpy(state, entry, sizeof(entry)); return rc; }
                 sub *= 0.5;
                 continue;
             }
             remaining -= sub;
             if (remaining < 1e-14 * dt) remaining = 0.0;
+            if (sub < full) sub *= 2.0;
         }
     }
+    if (!credible(m, state, msg, len)) { memcpy(state, entry, sizeof(entry)); return 13; }
     outputs(m, state, in, saturated, out);
     return 0;
 }
 
+double cvt_tilt_for_ratio(const CvtModel *m, double ratio) {
+    int saturated;
+    return tilt_for_ratio(m, ratio, &saturated);
+}
+
 /* consistent initial state at rest or rolling without creep: speeds from the input speed and the tilt */
-void cvt_initial_state(const Model *m, double *state, double w_in, double tilt) {
-    int i, k;
-    double t, geo[4], wr;
-    memset(state, 0, sizeof(double) * N_STATE);
+void cvt_initial_state(const CvtModel *m, double *state, double w_in, double ideal_ratio) {
+    int i, k, saturated;
+    double t, geo[4], wr, tilt = tilt_for_ratio(m, ideal_ratio, &saturated);
+    memset(state, 0, sizeof(double) * CVT_N_STATE);
     k = locate(tilt, m->g0, m->dg, m->ng, &t);
     for (i = 0; i < 4; i++) geo[i] = lerp_row(m->contact[0].geometry, 4, k, t, i);
     wr = w_in * geo[0] / geo[1];
-    state[S_W_IN] = w_in;
-    state[S_W_ROLLER] = wr;
+    state[ST_w_in] = w_in;
+    state[ST_w_roller] = wr;
     for (i = 1; i < m->ncontacts; i++) {
         double g0 = lerp_row(m->contact[i].geometry, 4, k, t, 0), g1 = lerp_row(m->contact[i].geometry, 4, k, t, 1);
-        state[m->contact[i].body == 1 ? S_W_OUT : S_W_IDLER] = wr * g1 / g0;
+        state[m->contact[i].body == 1 ? ST_w_out : ST_w_idler] = wr * g1 / g0;
     }
-    state[S_TILT] = tilt;
-    state[S_E0] = stored_energy(m, state);
+    state[ST_tilt] = tilt;
+    state[ST_e_stored0] = stored_energy(m, state);
+}
+
+/* ---------------------------------------------------------------- building the model */
+static const double *block(const CvtbFile *f, const char *name, size_t want, char *msg, int len) {
+    size_t n;
+    const double *p = (const double *)cvtb_find(f, name, CVTB_FLOAT64, &n);
+    if (p == NULL) { snprintf(msg, len, "contact tables have no block %s", name); return NULL; }
+    if (n != want) { snprintf(msg, len, "contact tables block %s has %lu values, expected %lu", name, (unsigned long)n,
+                              (unsigned long)want); return NULL; }
+    return p;
+}
+
+static int whole(double v, int lo, int hi) { return isfinite(v) && v == floor(v) && v >= lo && v <= hi; }
+
+static int set_parameters(CvtModel *m, const double *d, const double *p, char *msg, int len) {
+    int k, geo = p[PAR_inertias_from_geometry] != 0.0;
+    for (k = 0; k < CVT_N_PARAMETER; k++)
+        if (!isfinite(p[k])) {
+            snprintf(msg, len, "parameter %s = %g is not finite", cvt_layout(CVT_LAYOUT_PARAMETER, k), p[k]);
+            return 2;
+        }
+    m->j_in = (geo ? d[DES_j_input_geometry] : p[PAR_input_disc_inertia_kg_m2]) + p[PAR_lumped_input_inertia_kg_m2];
+    m->j_roller = geo ? d[DES_j_roller_geometry] : p[PAR_roller_inertia_kg_m2];
+    m->j_idler = geo ? d[DES_j_idler_geometry] : p[PAR_idler_inertia_kg_m2];
+    m->j_out = geo ? d[DES_j_output_geometry] : p[PAR_output_disc_inertia_kg_m2];
+    m->shaft_k = p[PAR_shaft_stiffness_Nm_per_rad];
+    m->shaft_d = p[PAR_shaft_damping_Nms_per_rad];
+    m->act_tau = p[PAR_actuator_time_constant_s];
+    m->act_rate = p[PAR_actuator_rate_limit_rad_s];
+    m->fn_preload = p[PAR_cam_preload_N];
+    m->fn_gain = p[PAR_cam_gain_N_per_Nm];
+    m->film_min = p[PAR_min_film_thickness_m];
+    m->max_step = p[PAR_max_internal_step_s];
+    m->max_creep = p[PAR_max_creep];
+    m->w_eps = p[PAR_bearing_smoothing_speed_rad_s];
+    /* what would divide by zero or integrate backwards (the physical ranges are the schema's) */
+    if (!(m->j_in > 0 && m->j_roller > 0 && m->j_out > 0 && m->j_idler >= 0 && p[PAR_lumped_input_inertia_kg_m2] >= 0
+          && (m->ncontacts < 3 || m->j_idler > 0))) { snprintf(msg, len, "the inertias must be positive"); return 2; }
+    if (!(m->shaft_k > 0 && m->shaft_d >= 0 && m->act_tau >= 0 && m->act_rate > 0 && m->fn_preload >= 0
+          && m->fn_gain >= 0 && m->film_min > 0 && m->max_step >= 1e-6 && m->max_step <= 0.1 && m->max_creep > 0
+          && m->max_creep <= 0.5 && m->w_eps > 0)) {
+        snprintf(msg, len, "a parameter is outside the range the kernel can integrate (see the FMU's documentation)");
+        return 2;
+    }
+    return 0;
+}
+
+int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d, const double *parameters,
+                   char *msg, int len) {
+    CvtbFile f;
+    const double *tilts, *grid;
+    size_t ng;
+    int i, nr, nw;
+    char name[40], err[200];
+    memset(m, 0, sizeof(*m));
+    if (cvtb_open(&f, tables, size, err, sizeof(err)) != 0) { snprintf(msg, len, "contact tables: %s", err); return 1; }
+    if ((grid = block(&f, "tables.grid", CVT_N_GRID, msg, len)) == NULL) return 1;
+    {   /* the grid's names must be this kernel's, in its order */
+        size_t n, at = 0;
+        const char *names = (const char *)cvtb_find(&f, "tables.grid_names", CVTB_BYTES, &n);
+        for (i = 0; names != NULL && i < CVT_N_GRID; i++) {
+            size_t w = strlen(GRID_NAMES[i]);
+            if (at + w > n || strncmp(names + at, GRID_NAMES[i], w) != 0 || (at + w < n && names[at + w] != ',')) break;
+            at += w + 1;
+        }
+        if (names == NULL || i < CVT_N_GRID || at != n + 1) {
+            snprintf(msg, len, "the tables' grid layout does not match this kernel (tables written by another version)");
+            return 1;
+        }
+    }
+    for (i = 0; i < CVT_N_DESIGN; i++)
+        if (!isfinite(d[i])) { snprintf(msg, len, "design scalar %s is not finite", cvt_layout(CVT_LAYOUT_DESIGN, i)); return 1; }
+    for (i = 0; i < CVT_N_GRID; i++)
+        if (!isfinite(grid[i])) { snprintf(msg, len, "table grid value %s is not finite", cvt_layout(CVT_LAYOUT_GRID, i)); return 1; }
+    if (!whole(grid[GRID_ncontacts], 2, MAXC) || !whole(grid[GRID_log_rho_nodes], 2, 10000)
+        || !whole(grid[GRID_beta_nodes], 2, 10000) || !(grid[GRID_log_rho_step] > 0) || !(grid[GRID_beta_step] > 0)) {
+        snprintf(msg, len, "the tables' grid is out of range");
+        return 1;
+    }
+    if (!whole(d[DES_clamp_mode], 0, 2) || !whole(d[DES_roller_bearing_kind], 0, 1) || !(d[DES_n_rollers] >= 1)
+        || !(d[DES_normal_force_min_N] > 0) || !(d[DES_normal_force_max_N] >= d[DES_normal_force_min_N])
+        || !(d[DES_normal_force_N] > 0)) {
+        snprintf(msg, len, "design scalars out of range");
+        return 1;
+    }
+    tilts = (const double *)cvtb_find(&f, "geometry.tilts", CVTB_FLOAT64, &ng);
+    if (tilts == NULL || ng < 2 || ng > 1000000 || !(tilts[1] > tilts[0])) {
+        snprintf(msg, len, "contact tables have no valid geometry.tilts block");
+        return 1;
+    }
+    m->ng = (int)ng;
+    m->g0 = tilts[0];
+    m->dg = tilts[1] - tilts[0];
+    if ((m->ideal_ratio = block(&f, "geometry.ideal_ratio", ng, msg, len)) == NULL) return 1;
+    if ((m->clamping_factor = block(&f, "geometry.clamping_factor", ng, msg, len)) == NULL) return 1;
+    for (i = 1; i < m->ng; i++)
+        if (!(m->ideal_ratio[i] > m->ideal_ratio[i - 1])) { snprintf(msg, len, "the ideal ratios of the tables do not increase"); return 1; }
+    m->ncontacts = (int)grid[GRID_ncontacts];
+    nr = (int)grid[GRID_log_rho_nodes];
+    nw = (int)grid[GRID_beta_nodes];
+    for (i = 0; i < m->ncontacts; i++) {
+        Contact *c = &m->contact[i];
+        const double *info;
+        size_t nkl;
+        snprintf(name, sizeof(name), "contact%d.info", i);
+        if ((info = block(&f, name, 4, msg, len)) == NULL) return 1;
+        if (!whole(info[0], 0, 2) || !whole(info[2], 1, 1000) || !whole(info[3], 1, 1000) || !(info[1] > 0)) {
+            snprintf(msg, len, "contact tables block %s is out of range", name);
+            return 1;
+        }
+        c->body = (int)info[0];
+        c->load_share = info[1];
+        c->nk = (int)info[2];
+        c->nl = (int)info[3];
+        c->nr = nr;
+        c->nw = nw;
+        c->lr0 = grid[GRID_log_rho_min];
+        c->dlr = grid[GRID_log_rho_step];
+        c->dbeta = grid[GRID_beta_step];
+        nkl = (size_t)c->nk * c->nl;
+        snprintf(name, sizeof(name), "contact%d.tilts", i);
+        if ((c->tilts = block(&f, name, c->nk, msg, len)) == NULL) return 1;
+        snprintf(name, sizeof(name), "contact%d.log_loads", i);
+        if ((c->log_loads = block(&f, name, c->nl, msg, len)) == NULL) return 1;
+        snprintf(name, sizeof(name), "contact%d.scalars", i);
+        if ((c->scalars = block(&f, name, nkl * 5, msg, len)) == NULL) return 1;
+        snprintf(name, sizeof(name), "contact%d.newtonian", i);
+        if ((c->newtonian = block(&f, name, nkl * 2, msg, len)) == NULL) return 1;
+        snprintf(name, sizeof(name), "contact%d.table", i);
+        if ((c->table = block(&f, name, nkl * 2 * (size_t)nr * nw * 8, msg, len)) == NULL) return 1;
+        snprintf(name, sizeof(name), "contact%d.geometry", i);
+        if ((c->geometry = block(&f, name, ng * 4, msg, len)) == NULL) return 1;
+    }
+    if (m->contact[0].body != 0 || m->contact[m->ncontacts - 1].body != 1) {
+        snprintf(msg, len, "the tables' contacts must run from the input to the output");
+        return 1;
+    }
+    m->n_rollers = d[DES_n_rollers];
+    m->out_sign = d[DES_out_sign];
+    m->film_exponent = grid[GRID_film_exponent];
+    m->roller_bearing_kind = (int)d[DES_roller_bearing_kind];
+    m->rb_c0 = d[DES_rb_c0]; m->rb_x = d[DES_rb_x]; m->rb_b = d[DES_rb_b]; m->rb_c1 = d[DES_rb_c1];
+    m->ib_c0 = d[DES_ib_c0]; m->ib_x = d[DES_ib_x]; m->ib_b = d[DES_ib_b];
+    m->clamp_mode = (int)d[DES_clamp_mode];
+    m->fn_const = d[DES_normal_force_N];
+    m->fn_min = d[DES_normal_force_min_N];
+    m->fn_max = d[DES_normal_force_max_N];
+    return set_parameters(m, d, parameters, msg, len);
 }
 
 /* the interpolated traction of contact i (for tests): out = F, M, dF/dc, dF/ds, dM/dc, dM/ds, p_max, F_lim */
-void cvt_contact_traction(const Model *m, int i, double tilt, double fn, double u, double cv, double s, double *out) {
+void cvt_contact_traction(const CvtModel *m, int i, double tilt, double fn, double u, double cv, double s, double *out) {
     Traction t;
     traction(m, &m->contact[i], tilt, log10(fn), u, cv, s, &t);
     out[0] = t.f; out[1] = t.m; out[2] = t.fc; out[3] = t.fs; out[4] = t.mc; out[5] = t.ms; out[6] = t.pmax; out[7] = t.flim;

@@ -1,0 +1,94 @@
+/*
+ * The dynamics kernel's interface, declared once: the names and order of its inputs, outputs, state, settable
+ * parameters and design scalars (X-macros). cvt_layout() exports them, and cvt_fmu/kernel.py checks them against
+ * the Python schema (cvt_fmu/dynamics.py, cvt_fmu/tables.py) when it loads the library, so that a reordered or
+ * renamed field cannot pass silently. The model itself (struct CvtModel) is private to dynamics.c: it is built
+ * from a design container (tables and design scalars, cvtb.h) and the parameters.
+ */
+#ifndef CVT_KERNEL_H
+#define CVT_KERNEL_H
+
+#include <stddef.h>
+
+/* inputs of a step */
+#define CVT_INPUTS(X) X(input_torque_Nm) X(load_speed_rad_s) X(ratio_command) X(normal_force_command_N)
+
+/* outputs after a step */
+#define CVT_OUTPUTS(X) \
+    X(input_speed_rad_s) X(output_torque_Nm) X(output_speed_rad_s) X(roller_speed_rad_s) X(idler_speed_rad_s) \
+    X(actual_ratio) X(ideal_ratio) X(tilt_angle_rad) X(efficiency) X(speed_efficiency) X(torque_efficiency) \
+    X(loss_slip_W) X(loss_spin_W) X(loss_bearing_W) X(creep_input) X(creep_idler) X(creep_output) \
+    X(max_pressure_Pa) X(traction_safety_factor) X(traction_reserve) X(contact_normal_force_N) X(clamping_force_N) \
+    X(ratio_command_saturated) X(energy_input_J) X(energy_output_J) X(energy_slip_J) X(energy_spin_J) \
+    X(energy_bearing_J) X(energy_shaft_damping_J) X(energy_kinetic_J) X(energy_elastic_J) \
+    X(energy_balance_residual_J) X(input_power_W) X(output_power_W) X(gross_slip) X(normal_force_limited)
+
+/* the integrated state */
+#define CVT_STATES(X) \
+    X(w_in) X(w_roller) X(w_idler) X(w_out) X(twist) X(tilt) X(e_in) X(e_out) X(e_slip) X(e_spin) X(e_bearing) \
+    X(e_damping) X(e_stored0)
+
+/* parameters a host may change without new tables (the CVT FMU parameters of the same names) */
+#define CVT_PARAMETERS(X) \
+    X(inertias_from_geometry) X(input_disc_inertia_kg_m2) X(roller_inertia_kg_m2) X(idler_inertia_kg_m2) \
+    X(output_disc_inertia_kg_m2) X(lumped_input_inertia_kg_m2) X(shaft_stiffness_Nm_per_rad) \
+    X(shaft_damping_Nms_per_rad) X(actuator_time_constant_s) X(actuator_rate_limit_rad_s) X(cam_preload_N) \
+    X(cam_gain_N_per_Nm) X(min_film_thickness_m) X(max_internal_step_s) X(max_creep) \
+    X(bearing_smoothing_speed_rad_s)
+
+/* scalars of a design besides its contact tables (cvt_fmu/dynamics.py computes them from the variator and the
+   clamping law; an FMU carries them in its variable container) */
+#define CVT_DESIGN(X) \
+    X(n_rollers) X(out_sign) X(roller_bearing_kind) X(rb_c0) X(rb_x) X(rb_b) X(rb_c1) X(ib_c0) X(ib_x) X(ib_b) \
+    X(j_input_geometry) X(j_roller_geometry) X(j_idler_geometry) X(j_output_geometry) X(clamp_mode) \
+    X(normal_force_N) X(normal_force_min_N) X(normal_force_max_N)
+
+/* block "tables.grid" of a tables container (cvt_fmu/tables.py): how to read its contact tables */
+#define CVT_GRID(X) \
+    X(ncontacts) X(log_rho_min) X(log_rho_step) X(log_rho_nodes) X(beta_nodes) X(beta_step) X(film_exponent)
+
+#define CVT_IN_ITEM(name) IN_##name,
+#define CVT_OUT_ITEM(name) OUT_##name,
+#define CVT_ST_ITEM(name) ST_##name,
+#define CVT_PAR_ITEM(name) PAR_##name,
+#define CVT_DES_ITEM(name) DES_##name,
+#define CVT_GRID_ITEM(name) GRID_##name,
+enum CvtInput { CVT_INPUTS(CVT_IN_ITEM) CVT_N_INPUT };
+enum CvtOutput { CVT_OUTPUTS(CVT_OUT_ITEM) CVT_N_OUTPUT };
+enum CvtState { CVT_STATES(CVT_ST_ITEM) CVT_N_STATE };
+enum CvtParameter { CVT_PARAMETERS(CVT_PAR_ITEM) CVT_N_PARAMETER };
+enum CvtDesign { CVT_DESIGN(CVT_DES_ITEM) CVT_N_DESIGN };
+enum CvtGrid { CVT_GRID(CVT_GRID_ITEM) CVT_N_GRID };
+#undef CVT_IN_ITEM
+#undef CVT_OUT_ITEM
+#undef CVT_ST_ITEM
+#undef CVT_PAR_ITEM
+#undef CVT_DES_ITEM
+#undef CVT_GRID_ITEM
+
+enum CvtLayoutKind {
+    CVT_LAYOUT_INPUT, CVT_LAYOUT_OUTPUT, CVT_LAYOUT_STATE, CVT_LAYOUT_PARAMETER, CVT_LAYOUT_DESIGN, CVT_LAYOUT_GRID
+};
+
+typedef struct CvtModel CvtModel;
+
+/* name of item i of a layout kind, NULL past the end */
+const char *cvt_layout(int kind, int i);
+/* sizeof(CvtModel): the caller allocates the model */
+size_t cvt_model_size(void);
+/* build a model from a tables container (kept alive by the caller), the design scalars and the parameters;
+   0 or an error code with a message */
+int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *design, const double *parameters,
+                   char *msg, int len);
+/* consistent initial state: rolling without creep at the input speed and the ideal ratio (saturated to the range) */
+void cvt_initial_state(const CvtModel *m, double *state, double input_speed, double ideal_ratio);
+/* advance by dt (0: outputs only); 0, or an error code with a message and the state unchanged */
+int cvt_step(const CvtModel *m, double *state, const double *inputs, double dt, double *outputs, char *msg, int len);
+/* interpolated traction of contact i (for tests): F, M, dF/dc, dF/ds, dM/dc, dM/ds, p_max, F_lim */
+void cvt_contact_traction(const CvtModel *m, int i, double tilt, double fn, double u, double cv, double s, double *out);
+/* tilt angle of an ideal ratio on the design's geometry grid (saturated to the range) */
+double cvt_tilt_for_ratio(const CvtModel *m, double ratio);
+/* source hash the library was built from (set by the build), to detect a stale binary */
+const char *cvt_build_hash(void);
+
+#endif

@@ -1,0 +1,307 @@
+"""The builder of every cvt-fmu FMU: modelDescription, variable container, binaries, sources, resources and
+documentation, all generated from the model's declared interface (:mod:`cvt_fmu.schema`) and the templates in
+``templates/``.
+
+Two runtimes share the FMI layer (``c/fmi2.c``):
+
+* ``native``: the layer with the dynamics kernel (``c/backend_cvt.c``); C only, carries its sources, and runs in any
+  FMI 2.0 host. Binaries: linux64 from the wheel (built with the system compiler, glibc symbol versions pinned to
+  2.2.5); win64 and darwin64 cross-compiled with the ``ziglang`` package when it is installed.
+* ``python``: the layer with an embedded Python model (``c/backend_python.c``); linux64, needs the Python it was
+  built with (numpy). The project's packages travel in resources/ under names keyed on their content
+  (``_cvtfmu_<hash>``), so that an FMU never picks up another installed version.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import math
+import os
+import re
+import shutil
+import sys
+import sysconfig
+import tempfile
+import uuid
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import __version__, container, csources
+from ..cache import cache_dir
+from ..schema import UNITS, Interface, Variable
+
+__all__ = ["FmuSpec", "build_fmu", "binary", "runtime_package", "PLATFORMS", "zig_available"]
+
+# FMI 2 platform folder -> (sys.platform of the binary, file suffix, zig target)
+PLATFORMS = {"linux64": ("linux", ".so", "x86_64-linux-gnu"), "win64": ("win32", ".dll", "x86_64-windows-gnu"),
+             "darwin64": ("darwin", ".dylib", "x86_64-macos")}
+_TEMPLATES = Path(__file__).parent / "templates"
+_CAUSALITY = {"parameter": 0, "input": 1, "output": 2, "local": 3}
+_VARIABILITY = {"fixed": 0, "tunable": 1, "continuous": 2, "constant": 3}
+_TYPES = {"Real": 0, "Integer": 1, "Boolean": 2, "String": 3}
+
+
+@dataclass
+class FmuSpec:
+    """What an FMU is: its names, its interface, its runtime and what it carries.
+
+    Attributes
+    ----------
+    model_name, model_identifier, description : str
+        modelDescription attributes; the identifier names the binary.
+    interface : Interface
+        Parameters, inputs and outputs (in this order they get value references 0, 1, ...).
+    runtime : str
+        'native' (the CVT kernel) or 'python'.
+    constants : set of str
+        Parameters fixed when the FMU is built (structural ones of a native FMU): declared constants, refused by
+        fmi2Set with the reason.
+    config : dict
+        Further blocks of the variable container for the backend.
+    resources : dict
+        File name in resources/ -> bytes or a path to copy.
+    packages : tuple of str
+        Python packages to ship (python runtime).
+    documentation : dict
+        'about' (HTML of the model) and 'host' (HTML of what the host needs) for documentation/index.html.
+    default_experiment : tuple
+        (start, stop, step) [s].
+    """
+
+    model_name: str
+    model_identifier: str
+    description: str
+    interface: Interface
+    runtime: str
+    constants: frozenset = frozenset()
+    config: dict = field(default_factory=dict)
+    resources: dict = field(default_factory=dict)
+    packages: tuple = ()
+    documentation: dict = field(default_factory=dict)
+    default_experiment: tuple = (0.0, 10.0, 0.01)
+
+
+def runtime_package(package: str) -> str:
+    """Name under which a project package travels inside a Python-runtime FMU: keyed on the content of the
+    project's Python files, so that two FMUs built from different code never share a module in one process."""
+    root = csources.ROOT.parent
+    h = hashlib.sha256()
+    for name in ("cvt_fmu", "vehicle"):
+        for f in sorted((root / name).rglob("*.py")):
+            h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())
+    return f"_{package.replace('_', '')}_{h.hexdigest()[:10]}"
+
+
+def zig_available() -> bool:
+    """The ``ziglang`` package (a C cross-compiler) is installed."""
+    import importlib.util
+
+    return importlib.util.find_spec("ziglang") is not None
+
+
+def binary(name: str, platform: str = "linux64") -> Path:
+    """The shared library of FMI binary ``name`` ('fmi-cvt', 'fmi-python') for an FMI platform folder: the one
+    built with the wheel when it matches the present sources, else one compiled into the cache (the system
+    compiler for this machine's platform, zig for the others). Raises RuntimeError when neither is possible."""
+    spec = csources.BINARIES[name]
+    want = csources.digest(name)
+    target_platform, suffix, zig_target = PLATFORMS[platform]
+    packaged = csources.ROOT / csources.library_file(spec["library"], target_platform)
+    if target_platform == sys.platform and packaged.exists() and _build_hash(packaged) == want:
+        return packaged
+    cached = cache_dir() / "fmi-binaries" / want / platform / Path(packaged).name
+    if cached.exists():
+        return cached
+    if target_platform == sys.platform and csources.find_compiler():
+        return csources.compile_binary(name, cached)
+    if zig_available():
+        compiler = [sys.executable, "-m", "ziglang", "cc", "-target", zig_target]
+        return csources.compile_binary(name, cached, compiler, target_platform)
+    raise RuntimeError(f"no {platform} binary of {name}: the packaged one is missing or stale, and "
+                       + ("no C compiler was found (set $CC or reinstall cvt-fmu)" if target_platform == sys.platform
+                          else "cross-compiling needs the ziglang package (pip install 'cvt-fmu[cross]')"))
+
+
+def _build_hash(library: Path) -> str:
+    lib = ctypes.CDLL(str(library))
+    lib.cvtfmu_build_hash.restype = ctypes.c_char_p
+    return lib.cvtfmu_build_hash().decode()
+
+
+def _fmi_variables(spec: FmuSpec) -> list[dict]:
+    """The variables as the modelDescription template and the container need them."""
+    out = []
+    for v in spec.interface.variables:
+        constant = v.name in spec.constants
+        if v.causality == "parameter":
+            causality, variability, initial = ("local", "constant", "exact") if constant else ("parameter", "fixed",
+                                                                                                 "exact")
+        elif v.causality == "input":
+            causality, variability, initial = "input", "continuous", None
+        else:
+            causality, variability, initial = "output", "continuous", "calculated"
+        attributes = []
+        if v.type == "Real":
+            attributes.append(("unit", v.unit))
+        if v.type in ("Real", "Integer"):
+            lo, hi = (min(v.choices), max(v.choices)) if v.choices else (v.min, v.max)
+            attributes += [(k, _number(x, v.type)) for k, x in (("min", lo), ("max", hi)) if math.isfinite(x)]
+        if causality != "output" and v.type != "String":
+            attributes.append(("start", _number(v.start, v.type)))
+        elif v.type == "String":
+            attributes.append(("start", v.start))
+        text = v.description + (" (fixed when the FMU was built)" if constant else "")
+        out.append({"variable": v, "name": v.name, "type": v.type, "causality": causality, "variability": variability,
+                    "initial": initial, "attributes": attributes, "description": text, "unit": v.unit})
+    return out
+
+
+def _number(x, kind: str) -> str:
+    if kind == "Boolean":
+        return "true" if x else "false"
+    if kind == "Integer":
+        return str(int(x))
+    x = float(x)
+    return "INF" if x == math.inf else "-INF" if x == -math.inf else repr(x)
+
+
+def _container(spec: FmuSpec, variables: list[dict], guid: str) -> bytes:
+    """The variable container resources/fmu.cvtb (format: cvt_fmu/_kernel/cvtb.h, read by c/fmi2.c)."""
+    vs: list[Variable] = [d["variable"] for d in variables]
+    flags = [(1 if v.min_open else 0) | (2 if v.max_open else 0) | (4 if v.allow_inf else 0) | (8 if v.structural
+                                                                                               else 0) for v in vs]
+    numeric = [float(v.start) if v.type != "String" and v.start is not None else 0.0 for v in vs]
+    blocks = {
+        "fmu.guid": guid, "fmu.runtime": spec.runtime,
+        "var.names": b"".join(v.name.encode() + b"\0" for v in vs),
+        "var.type": [_TYPES[v.type] for v in vs],
+        "var.causality": [_CAUSALITY[d["causality"]] for d in variables],
+        "var.variability": [_VARIABILITY[d["variability"]] for d in variables],
+        "var.flags": flags, "var.start": numeric, "var.min": [v.min for v in vs], "var.max": [v.max for v in vs],
+        "var.nchoices": [len(v.choices) for v in vs],
+        "var.choices": [int(c) for v in vs for c in v.choices] or [0],
+        "var.strings": b"".join(v.start.encode() + b"\0" for v in vs if v.type == "String"),
+        **spec.config,
+    }
+    return container.pack(blocks)
+
+
+def _ship_packages(spec: FmuSpec, resources: Path) -> None:
+    """Copy the project packages into resources/ under their runtime names, their imports rewritten to them."""
+    root = csources.ROOT.parent
+    names = {p: runtime_package(p) for p in ("cvt_fmu", "vehicle")}
+    pattern = re.compile(r"^(\s*(?:from|import)\s+)(cvt_fmu|vehicle)\b", re.M)
+    for package in spec.packages:
+        source = root / package
+        target = resources / names[package]
+        for f in source.rglob("*"):
+            rel = f.relative_to(source)
+            # the Python sources and the kernel's C code; no compiled files, no FMI binaries or C layer
+            if f.is_dir() or "__pycache__" in rel.parts or rel.parts[:2] in (("fmi", "binaries"), ("fmi", "c")) \
+                    or f.suffix in (".so", ".dll", ".dylib", ".tmp"):
+                continue
+            out = target / rel
+            out.parent.mkdir(parents=True, exist_ok=True)
+            if f.suffix == ".py":
+                out.write_text(pattern.sub(lambda m: m.group(1) + names[m.group(2)], f.read_text()))
+            else:
+                shutil.copy(f, out)
+        if package == "cvt_fmu":  # the kernel library, built from the shipped sources
+            from ..kernel import load_kernel
+
+            lib = load_kernel().path
+            shutil.copy(lib, target / csources.library_file(csources.BINARIES["kernel"]["library"]))
+
+
+def build_fmu(spec: FmuSpec, path: str | os.PathLike, platforms: tuple[str, ...] | None = None) -> Path:
+    """Build the FMU ``spec`` at ``path`` (.fmu). ``platforms``: FMI platform folders of the binaries (default:
+    linux64, and for the native runtime win64 and darwin64 when zig is installed). Returns the path."""
+    from jinja2 import Environment, FileSystemLoader
+    from markupsafe import Markup
+
+    path = Path(path)
+    if path.suffix != ".fmu":
+        raise ValueError(f"path = {str(path)!r} must end in .fmu")
+    if spec.runtime not in ("native", "python"):
+        raise ValueError(f"runtime = {spec.runtime!r} is not one of 'native', 'python'")
+    name = "fmi-cvt" if spec.runtime == "native" else "fmi-python"
+    if platforms is None:
+        platforms = ("linux64", "win64", "darwin64") if spec.runtime == "native" and zig_available() else ("linux64",)
+    variables = _fmi_variables(spec)
+    if spec.runtime == "python":
+        config = {
+            "py.runtime": f"{runtime_package('cvt_fmu')}.fmi.runtime",
+            "py.libpython": str(Path(sysconfig.get_config_var("LIBDIR") or "") /
+                                (sysconfig.get_config_var("LDLIBRARY") or "")),
+            "py.home": sys.base_prefix,
+            "py.paths": "\n".join(dict.fromkeys(p for p in sys.path if p.endswith("site-packages"))),
+        }
+        spec = _replace(spec, config={**config, **spec.config,
+                                      "py.factory": _rename(spec.config["py.factory"]),
+                                      "py.options": spec.config.get("py.options", "{}")})
+    digest = hashlib.sha256(_container(spec, variables, ""))
+    for rel, data in sorted(spec.resources.items()):
+        digest.update(rel.encode() + (data if isinstance(data, bytes) else Path(data).read_bytes()))
+    guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"cvt-fmu:{__version__}:{digest.hexdigest()}")) + "}"
+    sources = [Path(s).name for s in csources.BINARIES[name]["sources"] + csources.BINARIES[name]["headers"]
+               if not s.endswith("glibc_compat.h")] if spec.runtime == "native" else []
+    units = sorted({d["unit"] for d in variables if d["type"] == "Real"})
+    env = Environment(loader=FileSystemLoader(str(_TEMPLATES)), autoescape=True, keep_trailing_newline=True)
+    binaries = {p: binary(name, p) for p in platforms}
+    status = {p: "built and run (tests)" if PLATFORMS[p][0] == sys.platform else "cross-compiled with zig, not run"
+              for p in binaries}
+    md = env.get_template("modelDescription.xml").render(
+        fmu=spec, guid=guid, version=__version__, variables=variables, units=[(u, UNITS[u]) for u in units],
+        outputs=[k + 1 for k, d in enumerate(variables) if d["causality"] == "output"],
+        sources=[s for s in sources if s.endswith(".c")])
+    tables = [(title, [dict(d, start_text=d["attributes"][-1][1] if d["causality"] != "output" else "",
+                            range_text=d["variable"].range_text) for d in variables if d["causality"] == kind])
+              for title, kind in (("Inputs", "input"), ("Outputs", "output"), ("Parameters", "parameter"),
+                                  ("Fixed at build time", "local"))]
+    doc = env.get_template("documentation.html").render(
+        fmu=_replace(spec, documentation={k: Markup(v) for k, v in spec.documentation.items()}),
+        version=__version__, host=Markup(spec.documentation.get("host", "")), platforms=sorted(status.items()),
+        sources=[s for s in sources if s.endswith(".c")], tables=[t for t in tables if t[1]])
+    with tempfile.TemporaryDirectory(prefix="cvtfmu_build_") as tmp:
+        tmp = Path(tmp)
+        (tmp / "resources").mkdir()
+        (tmp / "resources" / "fmu.cvtb").write_bytes(_container(spec, variables, guid))
+        for rel, data in spec.resources.items():
+            (tmp / "resources" / rel).parent.mkdir(parents=True, exist_ok=True)
+            if isinstance(data, bytes):
+                (tmp / "resources" / rel).write_bytes(data)
+            else:
+                shutil.copy(data, tmp / "resources" / rel)
+        if spec.packages:
+            _ship_packages(spec, tmp / "resources")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("modelDescription.xml", md)
+            z.writestr("documentation/index.html", doc)
+            for platform, lib in binaries.items():
+                z.write(lib, f"binaries/{platform}/{spec.model_identifier}{PLATFORMS[platform][1]}")
+            for s in csources.BINARIES[name]["sources"] + csources.BINARIES[name]["headers"]:
+                if Path(s).name in sources:
+                    z.write(csources.ROOT / s, f"sources/{Path(s).name}")
+            for f in sorted((tmp / "resources").rglob("*")):
+                if f.is_file():
+                    z.write(f, f"resources/{f.relative_to(tmp / 'resources').as_posix()}")
+        os.replace(partial, path)
+    return path
+
+
+def _rename(factory: str) -> str:
+    """A factory 'cvt_fmu.x:f' under the runtime package names."""
+    for package in ("cvt_fmu", "vehicle"):
+        if factory.startswith(package + ".") or factory.startswith(package + ":"):
+            return runtime_package(package) + factory[len(package):]
+    return factory
+
+
+def _replace(spec: FmuSpec, **changes) -> FmuSpec:
+    from dataclasses import replace
+
+    return replace(spec, **changes)

@@ -1,0 +1,152 @@
+/*
+ * Backend of the native CVT FMU: the dynamics kernel (cvt_fmu/_kernel) and the design's contact tables, no Python.
+ *
+ * The kernel's parameters, inputs and outputs (cvt_kernel.h) are found among the FMU's variables by name when the
+ * FMU is instantiated, so that the two declarations cannot drift apart unnoticed. The variable container carries
+ * the design scalars (block cvt.design, named by cvt.design_names) and the file name of the tables in resources/
+ * (cvt.tables).
+ */
+#include "cvt_kernel.h"
+#include "fmu.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+typedef struct {
+    void *tables;
+    size_t tables_size;
+    const double *design;
+    int parameter[CVT_N_PARAMETER], input[CVT_N_INPUT], output[CVT_N_OUTPUT], speed, ratio;
+    CvtModel *model;
+    double state[CVT_N_STATE], inputs[CVT_N_INPUT], outputs[CVT_N_OUTPUT];
+    int reported_slip, reported_limit;
+} CvtData;
+
+static int map_variables(Instance *inst, CvtData *d, int kind, int n, int *index, int causality, char *msg, size_t len) {
+    int i;
+    for (i = 0; i < n; i++) {
+        const char *name = cvt_layout(kind, i);
+        int k = inst_find(inst, name);
+        /* a structural parameter of the design is a constant of the native FMU; a kernel parameter never is */
+        if (k < 0 || inst->vars[k].causality != causality) {
+            snprintf(msg, len, "the FMU has no %s %s that the dynamics kernel needs (built by another version)",
+                     causality == CAUSALITY_PARAMETER ? "parameter" : causality == CAUSALITY_INPUT ? "input" : "output",
+                     name);
+            return 1;
+        }
+        index[i] = k;
+    }
+    (void)d;
+    return 0;
+}
+
+static int cvt_create(Instance *inst, char *msg, size_t len) {
+    CvtData *d = (CvtData *)inst_alloc(inst, sizeof(CvtData));
+    size_t n, at = 0;
+    const char *tables, *names;
+    char path[256];
+    int i;
+    if (d == NULL) { snprintf(msg, len, "out of memory"); return 1; }
+    memset(d, 0, sizeof(*d));
+    inst->model = d;
+    if (map_variables(inst, d, CVT_LAYOUT_PARAMETER, CVT_N_PARAMETER, d->parameter, CAUSALITY_PARAMETER, msg, len)
+        || map_variables(inst, d, CVT_LAYOUT_INPUT, CVT_N_INPUT, d->input, CAUSALITY_INPUT, msg, len)
+        || map_variables(inst, d, CVT_LAYOUT_OUTPUT, CVT_N_OUTPUT, d->output, CAUSALITY_OUTPUT, msg, len))
+        return 1;
+    d->speed = inst_find(inst, "initial_input_speed_rad_s");
+    d->ratio = inst_find(inst, "initial_ideal_ratio");
+    if (d->speed < 0 || d->ratio < 0) { snprintf(msg, len, "the FMU has no initial speed and ratio parameters"); return 1; }
+    d->design = (const double *)cvtb_find(&inst->config, "cvt.design", CVTB_FLOAT64, &n);
+    names = (const char *)cvtb_find(&inst->config, "cvt.design_names", CVTB_BYTES, &n);
+    for (i = 0; names != NULL && i < CVT_N_DESIGN; i++) {  /* comma-separated, in the kernel's order */
+        const char *want = cvt_layout(CVT_LAYOUT_DESIGN, i);
+        size_t w = strlen(want);
+        if (at + w > n || strncmp(names + at, want, w) != 0 || (at + w < n && names[at + w] != ',')) break;
+        at += w + 1;
+    }
+    if (d->design == NULL || names == NULL || i < CVT_N_DESIGN || at != n + 1) {
+        snprintf(msg, len, "the FMU's design scalars do not match this kernel (built by another version)");
+        return 1;
+    }
+    tables = (const char *)cvtb_find(&inst->config, "cvt.tables", CVTB_BYTES, &n);
+    if (tables == NULL || n == 0 || n >= sizeof(path)) { snprintf(msg, len, "the FMU names no contact tables"); return 1; }
+    memcpy(path, tables, n);
+    path[n] = 0;
+    if ((d->tables = inst_read_resource(inst, path, &d->tables_size, msg, len)) == NULL) return 1;
+    if ((d->model = (CvtModel *)inst_alloc(inst, cvt_model_size())) == NULL) { snprintf(msg, len, "out of memory"); return 1; }
+    return 0;
+}
+
+static void cvt_outputs(Instance *inst, CvtData *d) {
+    int i;
+    for (i = 0; i < CVT_N_OUTPUT; i++) inst->values[d->output[i]] = d->outputs[i];
+}
+
+static int cvt_initialize(Instance *inst, char *msg, size_t len) {
+    CvtData *d = (CvtData *)inst->model;
+    double p[CVT_N_PARAMETER];
+    int i;
+    for (i = 0; i < CVT_N_PARAMETER; i++) p[i] = inst->values[d->parameter[i]];
+    if (cvt_model_init(d->model, d->tables, d->tables_size, d->design, p, msg, (int)len) != 0) return 1;
+    cvt_initial_state(d->model, d->state, inst->values[d->speed], inst->values[d->ratio]);
+    for (i = 0; i < CVT_N_INPUT; i++) d->inputs[i] = inst->values[d->input[i]];
+    if (cvt_step(d->model, d->state, d->inputs, 0.0, d->outputs, msg, (int)len) != 0) return 1;
+    d->reported_slip = d->reported_limit = 0;
+    cvt_outputs(inst, d);
+    return 0;
+}
+
+static int cvt_do_step(Instance *inst, double t, double dt, char *msg, size_t len) {
+    CvtData *d = (CvtData *)inst->model;
+    int i;
+    for (i = 0; i < CVT_N_INPUT; i++) d->inputs[i] = inst->values[d->input[i]];
+    if (cvt_step(d->model, d->state, d->inputs, dt, d->outputs, msg, (int)len) != 0) return STEP_DISCARD;
+    cvt_outputs(inst, d);
+    /* say it once when the variator starts to slide or the clamping force leaves the tables */
+    if (d->outputs[OUT_gross_slip] != 0.0 && !d->reported_slip)
+        inst_log(inst, fmi2Warning, "logStatusWarning", "t = %g s: gross slip, traction safety factor %.3f < 1 (input "
+                 "torque %g N m): the demand exceeds the traction capacity", t + dt,
+                 d->outputs[OUT_traction_safety_factor], d->inputs[IN_input_torque_Nm]);
+    if (d->outputs[OUT_normal_force_limited] != 0.0 && !d->reported_limit)
+        inst_log(inst, fmi2Warning, "logStatusWarning", "t = %g s: the normal force was limited to %g N, the range of "
+                 "the contact tables", t + dt, d->outputs[OUT_contact_normal_force_N]);
+    d->reported_slip = d->outputs[OUT_gross_slip] != 0.0;
+    d->reported_limit = d->outputs[OUT_normal_force_limited] != 0.0;
+    return STEP_OK;
+}
+
+static int cvt_get_state(Instance *inst, void **blob, size_t *size, char *msg, size_t len) {
+    CvtData *d = (CvtData *)inst->model;
+    if ((*blob = inst_alloc(inst, sizeof(d->state))) == NULL) { snprintf(msg, len, "out of memory"); return 1; }
+    memcpy(*blob, d->state, sizeof(d->state));
+    *size = sizeof(d->state);
+    return 0;
+}
+
+static int cvt_set_state(Instance *inst, const void *blob, size_t size, char *msg, size_t len) {
+    CvtData *d = (CvtData *)inst->model;
+    double s[CVT_N_STATE];
+    int i;
+    if (size != sizeof(s)) { snprintf(msg, len, "the saved model state has %lu bytes, not %lu", (unsigned long)size,
+                                      (unsigned long)sizeof(s)); return 1; }
+    memcpy(s, blob, sizeof(s));
+    for (i = 0; i < CVT_N_STATE; i++)
+        if (!isfinite(s[i])) { snprintf(msg, len, "the saved model state is not finite"); return 1; }
+    memcpy(d->state, s, sizeof(s));
+    return 0;
+}
+
+static void cvt_release(Instance *inst) { (void)inst; }
+
+static void cvt_destroy(Instance *inst) {
+    CvtData *d = (CvtData *)inst->model;
+    if (d == NULL) return;
+    inst_free(inst, d->tables);
+    inst_free(inst, d->model);
+    inst_free(inst, d);
+    inst->model = NULL;
+}
+
+const Backend CVTFMU_BACKEND = {cvt_create, cvt_initialize, cvt_do_step, cvt_get_state, cvt_set_state, cvt_release,
+                                cvt_destroy};

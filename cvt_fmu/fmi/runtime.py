@@ -1,0 +1,87 @@
+"""The Python side of the Python-runtime FMUs: what the FMI layer's Python backend (c/backend_python.c) calls.
+
+A model of such an FMU is a plain object made by a factory ``factory(parameters, resources, **options)``, with
+
+* ``start(inputs) -> Mapping[str, float]``: take the inputs the host set in initialization mode; return the
+  initial outputs;
+* ``step(dt, inputs) -> Mapping[str, float]``: advance by dt [s] with the inputs by name; return the outputs by
+  name. Raise :class:`cvt_fmu._checks.StepRejected` (its state unchanged) when it cannot advance;
+* ``outputs``: the present outputs by name;
+* ``get_state() -> bytes`` and ``set_state(bytes)``;
+* optionally ``time``: set to the host's communication point before each step.
+
+Every method of :class:`Adapter` returns a status instead of raising: the C side never sees a Python exception for
+anything a model or a host can do.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import time as _time
+from operator import itemgetter
+from pathlib import Path
+
+from .._checks import StepRejected
+
+__all__ = ["Adapter"]
+
+
+class Adapter:
+    """One FMU instance's model. ``factory`` is 'module:callable' (or 'module:Class.method'); ``options`` (JSON) are
+    the keyword arguments the FMU's container gives it."""
+
+    def __init__(self, factory: str, resources: str, inputs: tuple, outputs: tuple, options: str = "{}"):
+        module, _, attribute = factory.partition(":")
+        target = importlib.import_module(module)
+        for part in attribute.split("."):
+            target = getattr(target, part)
+        self.factory, self.resources, self.options = target, Path(resources), json.loads(options)
+        self.inputs = inputs
+        get = itemgetter(*outputs)
+        self._outputs = get if len(outputs) > 1 else (lambda y: (get(y),))
+        self.model = None
+        self._timed = False
+
+    def initialize(self, parameters: dict, start_time: float, inputs: tuple) -> tuple[int, str]:
+        """Build the model from the parameters and start it with the inputs: (0, note) or (2, why not)."""
+        began = _time.perf_counter()
+        try:
+            self.model = self.factory(parameters, self.resources, **self.options)
+            self._timed = hasattr(self.model, "time")
+            if self._timed:
+                self.model.time = start_time
+            self.model.start(dict(zip(self.inputs, inputs)))
+        except Exception as err:  # noqa: BLE001 - reported to the host as fmi2Error
+            self.model = None
+            return 2, f"{err}"
+        note = getattr(self.model, "build_note", "")
+        seconds = _time.perf_counter() - began
+        return 0, note.format(seconds=seconds) if note else ""
+
+    def outputs(self) -> tuple:
+        return self._outputs(self.model.outputs)
+
+    def step(self, t: float, dt: float, values: tuple) -> tuple:
+        """(0, outputs), (1, why the step was rejected: state unchanged) or (2, what went wrong)."""
+        try:
+            if self._timed:
+                self.model.time = t
+            return 0, self._outputs(self.model.step(dt, dict(zip(self.inputs, values))))
+        except StepRejected as err:
+            return 1, f"{err}"
+        except Exception as err:  # noqa: BLE001 - reported to the host as fmi2Error
+            return 2, f"{type(err).__name__}: {err}"
+
+    def get_state(self) -> bytes:
+        return self.model.get_state()
+
+    def set_state(self, blob: bytes) -> str | None:
+        try:
+            self.model.set_state(blob)
+        except Exception as err:  # noqa: BLE001
+            return f"the saved state does not fit the model: {err}"
+        return None
+
+    def release(self) -> None:
+        self.model = None

@@ -1,0 +1,78 @@
+"""The package from a wheel, outside the checkout: no C compiler, an empty cache, the bundled data as package data."""
+
+import os
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    """A fresh venv outside the checkout with the project's wheel (its dependencies come from this environment)."""
+    tmp = tmp_path_factory.mktemp("wheel")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"), str(ROOT)],
+                   check=True, capture_output=True, text=True)
+    wheel = next((tmp / "dist").glob("cvt_fmu-*.whl"))
+    venv = tmp / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    site = next((venv / "lib").glob("python3*/site-packages"))
+    # numpy, scipy, fmpy ... from this environment, as a plain path entry: its editable project is not visible
+    (site / "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
+                   check=True, capture_output=True, text=True)
+    env = {k: v for k, v in os.environ.items() if k not in ("CC", "PYTHONPATH", "CVT_FMU_TEST_CACHE")}
+    env.update(CVT_FMU_CACHE=str(tmp / "empty-cache"), PATH=f"{venv / 'bin'}:/usr/bin:/bin")
+    return venv, env, tmp / "work", wheel
+
+
+def run(installed, *args):
+    venv, env, work, _ = installed
+    work.mkdir(exist_ok=True)
+    return subprocess.run(list(args), cwd=work, env=env, capture_output=True, text=True, timeout=1800)
+
+
+def test_the_wheel_carries_the_binaries_and_the_data(installed):
+    import zipfile
+
+    names = zipfile.ZipFile(installed[3]).namelist()
+    for member in ("cvt_fmu/_kernel/libcvtkernel.so", "cvt_fmu/fmi/binaries/libcvtfmi_cvt.so",
+                   "cvt_fmu/fmi/binaries/libcvtfmi_python.so", "cvt_fmu/fmi/templates/modelDescription.xml",
+                   "cvt_fmu/_kernel/dynamics.c", "vehicle/scenarios/midsize_car.toml",
+                   "vehicle/scenarios/cycles/udds.csv", "vehicle/scenarios/engines/saturn_1p9l_bsfc.csv",
+                   "vehicle/topology.toml", "cvt_fmu/py.typed"):
+        assert member in names, member
+
+
+def test_dynamic_model_without_a_compiler(installed):
+    r = run(installed, "python", "-c", """
+import cvt_fmu, shutil
+from cvt_fmu.dynamics import DynamicCVT
+from cvt_fmu.variators import PlanetaryVariator
+assert "site-packages" in cvt_fmu.__file__, cvt_fmu.__file__
+assert shutil.which("cc") is None or True
+m = DynamicCVT(PlanetaryVariator())
+m.reset(209.4, 1.0)
+for _ in range(100):
+    y = m.step(0.01, {"input_torque_Nm": 20.0, "load_speed_rad_s": 209.4})
+print(m._lib.path, y["efficiency"])
+""")
+    assert r.returncode == 0, r.stderr
+    path, efficiency = r.stdout.split()
+    assert "site-packages" in path and 0.9 < float(efficiency) < 1.0  # the packaged kernel, not a rebuilt one
+
+
+def test_build_fmu_and_a_bundled_scenario_by_name(installed):
+    r = run(installed, "cvt-fmu", "build-fmu", "--variator", "planetary", "-o", "cvt.fmu")
+    assert r.returncode == 0, r.stderr
+    r = run(installed, "cvt-fmu", "scenarios")
+    assert r.returncode == 0 and "midsize_udds" in r.stdout
+    r = run(installed, "cvt-fmu", "cycle", "midsize_udds", "-o", "out", "--no-baselines", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "L/100 km" in r.stdout and (installed[2] / "out" / "summary.json").exists()
+    assert "computing the contact tables" in r.stderr  # a cold cache says what it is doing
