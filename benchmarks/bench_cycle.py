@@ -3,12 +3,12 @@
 Run: python benchmarks/bench_cycle.py [SCENARIO.toml] [--variant cvt] [--repeat 3]. Prints the wall time of one
 run (median of the repeats; FMUs built and contact tables cached beforehand, instantiation included), the
 microseconds per communication step, and a breakdown per FMU of the time spent in its FMI calls (setReal +
-doStep, getReal) and in the master's own loop, measured in one extra instrumented run. A last line measures the
+doStep, getReal) and in the rest (the master's loop, recording, instantiation and set-up), measured in one extra
+run with the C loop's timers on. A last line measures the
 fixed cost of one FMI call through ctypes (getReal of one output of the driver FMU, answered by the C layer).
 """
 
 import argparse
-import collections
 import ctypes
 import statistics
 import time
@@ -20,35 +20,10 @@ from vehicle.study import run_variant, stop_time
 
 
 def timed_breakdown(scenario, variant):
-    """One run with every FMI call of the master timed; returns ({label: seconds}, total seconds)."""
-    spent = collections.Counter()
-    ports = master._Ports
-    plain = ports.step, ports.read_links, ports.gather
-    clock = time.perf_counter
-
-    def step(self, t, dt):
-        t0 = clock()
-        plain[0](self, t, dt)
-        spent[f"{self.instance.name}: setReal + doStep"] += clock() - t0
-
-    def read(self, t):
-        t0 = clock()
-        plain[1](self, t)
-        spent[f"{self.instance.name}: getReal"] += clock() - t0
-
-    def gather(self):
-        t0 = clock()
-        plain[2](self)
-        spent["master: input exchange"] += clock() - t0
-
-    ports.step, ports.read_links, ports.gather = step, read, gather
-    try:
-        t0 = clock()
-        run_variant(scenario, variant)
-        total = clock() - t0
-    finally:
-        ports.step, ports.read_links, ports.gather = plain
-    return spent, total
+    """One run with every FMI call of the master's loop timed; returns ({label: seconds}, total seconds)."""
+    t0 = time.perf_counter()
+    result = run_variant(scenario, variant, timing=True)
+    return result.timing, time.perf_counter() - t0
 
 
 def fmi_call_cost():
@@ -94,7 +69,7 @@ def main():
           f"{steps} steps), variant {args.variant}: wall {wall:.2f} s (median of {args.repeat}: "
           f"{', '.join(f'{w:.2f}' for w in walls)}), {wall / steps * 1e6:.1f} us per step")
     spent, total = timed_breakdown(scenario, args.variant)
-    print(f"breakdown (instrumented run, {total:.2f} s; the timers add about 0.3 us per call):")
+    print(f"breakdown (run with timers, {total:.2f} s):")
     for label, seconds in sorted(spent.items(), key=lambda kv: -kv[1]):
         print(f"  {label:42s} {seconds:6.2f} s  {seconds / steps * 1e6:6.1f} us/step  {100 * seconds / total:5.1f} %")
     rest = total - sum(spent.values())

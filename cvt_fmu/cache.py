@@ -6,11 +6,14 @@ its inputs, never on a hand-bumped version: editing the physics makes new tables
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 from pathlib import Path
 
-__all__ = ["cache_dir", "source_hash"]
+from . import csources
+
+__all__ = ["cache_dir", "source_hash", "library", "build_hash"]
 
 
 def cache_dir() -> Path:
@@ -28,3 +31,29 @@ def source_hash(*files: str | os.PathLike) -> str:
     for f in sorted(str(f) for f in files):
         h.update(f.encode() + b"\0" + (root / f).read_bytes())
     return h.hexdigest()[:16]
+
+
+def build_hash(path: str | os.PathLike) -> str:
+    """The source hash a project binary reports (``cvtfmu_build_hash``); '' for a binary that reports none."""
+    lib = ctypes.CDLL(str(path))
+    if not hasattr(lib, "cvtfmu_build_hash"):
+        return ""
+    lib.cvtfmu_build_hash.restype = ctypes.c_char_p
+    return lib.cvtfmu_build_hash().decode()
+
+
+def library(name: str) -> Path:
+    """The shared library of binary ``name`` (:data:`cvt_fmu.csources.BINARIES`) for this machine, built from the
+    present sources: the one in the package (built with the wheel), else one in the cache, else one compiled into
+    the cache with the system C compiler. Raises RuntimeError when none can be had."""
+    want = csources.digest(name)
+    packaged = csources.ROOT / csources.library_file(csources.BINARIES[name]["library"])
+    if packaged.exists() and build_hash(packaged) == want:
+        return packaged
+    cached = cache_dir() / "binaries" / want / packaged.name
+    if cached.exists():
+        return cached
+    if csources.find_compiler() is None:
+        raise RuntimeError(f"the library {packaged} is missing or was built from other sources, and no C compiler was "
+                           "found to rebuild it: reinstall cvt-fmu (pip install .) or set $CC")
+    return csources.compile_binary(name, cached)

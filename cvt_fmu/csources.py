@@ -21,18 +21,24 @@ ROOT = Path(__file__).parent
 # name: sources (compiled), headers (hashed too), the library's base name (in cvt_fmu/), extra compiler flags
 BINARIES = {
     "kernel": {  # the dynamics kernel, loaded by cvt_fmu.kernel with ctypes
-        "sources": ["_kernel/dynamics.c", "_kernel/cvtb.c"],
+        "sources": ["_kernel/dynamics.c", "_kernel/cvtb.c", "_kernel/build_hash.c"],
         "headers": ["_kernel/cvt_kernel.h", "_kernel/cvtb.h"],
         "library": "_kernel/cvtkernel",
     },
     "fmi-cvt": {  # the native CVT FMU: the FMI layer, its kernel backend and the kernel
-        "sources": ["fmi/c/fmi2.c", "fmi/c/backend_cvt.c", "_kernel/dynamics.c", "_kernel/cvtb.c"],
+        "sources": ["fmi/c/fmi2.c", "fmi/c/backend_cvt.c", "_kernel/dynamics.c", "_kernel/cvtb.c", "_kernel/build_hash.c"],
         "headers": ["fmi/c/fmu.h", "fmi/c/glibc_compat.h", "_kernel/cvt_kernel.h", "_kernel/cvtb.h"],
         "library": "fmi/binaries/cvtfmi_cvt",
         "fmi": True,
     },
+    "jacobi": {  # the co-simulation master's loop (vehicle/master.py), on FMI function pointers
+        "sources": ["fmi/c/jacobi.c", "_kernel/build_hash.c"],
+        "headers": [],
+        "library": "fmi/binaries/cvtjacobi",
+        "fmi": True,
+    },
     "fmi-python": {  # the Python-runtime FMUs: the FMI layer and its Python backend
-        "sources": ["fmi/c/fmi2.c", "fmi/c/backend_python.c", "_kernel/cvtb.c"],
+        "sources": ["fmi/c/fmi2.c", "fmi/c/backend_python.c", "_kernel/cvtb.c", "_kernel/build_hash.c"],
         "headers": ["fmi/c/fmu.h", "_kernel/cvtb.h"],
         "library": "fmi/binaries/cvtfmi_python",
         "fmi": True,

@@ -2,9 +2,9 @@
 
 The library is built with the wheel (``setup.py``) and reports the hash of the sources it was built from; a
 library that does not match the present sources (a checkout whose C code was edited) is rebuilt into the cache
-with the system C compiler. Its interface (cvt_kernel.h) declares the names and order of the inputs, outputs,
-state, parameters and design scalars once; :func:`load_kernel` checks them against the Python declarations it is
-given, so that a reordered or renamed field cannot pass silently.
+with the system C compiler (:func:`cvt_fmu.cache.library`). Its interface (cvt_kernel.h) declares the names and
+order of the inputs, outputs, state, parameters and design scalars once; :func:`load_kernel` checks them against
+the Python declarations it is given, so that a reordered or renamed field cannot pass silently.
 """
 
 from __future__ import annotations
@@ -12,8 +12,7 @@ from __future__ import annotations
 import ctypes
 from pathlib import Path
 
-from . import csources
-from .cache import cache_dir
+from .cache import library
 
 __all__ = ["load_kernel", "LAYOUT_KINDS", "KernelLibrary"]
 
@@ -27,7 +26,7 @@ class KernelLibrary:
 
     def __init__(self, path: Path):
         lib = ctypes.CDLL(str(path))
-        lib.cvt_build_hash.restype = ctypes.c_char_p
+        lib.cvtfmu_build_hash.restype = ctypes.c_char_p
         lib.cvt_layout.argtypes = [_I, _I]
         lib.cvt_layout.restype = ctypes.c_char_p
         lib.cvt_model_size.restype = _S
@@ -42,7 +41,7 @@ class KernelLibrary:
         lib.cvt_tilt_for_ratio.argtypes = [_V, _D]
         lib.cvt_tilt_for_ratio.restype = _D
         self.lib, self.path = lib, path
-        self.build_hash = lib.cvt_build_hash().decode()
+        self.build_hash = lib.cvtfmu_build_hash().decode()
         self.layout = {}
         for kind_index, kind in enumerate(LAYOUT_KINDS):
             names, i = [], 0
@@ -68,26 +67,11 @@ _LOADED: dict[tuple, KernelLibrary] = {}
 def load_kernel(expected: dict | None = None) -> KernelLibrary:
     """The kernel library, built from the present sources, with its layout checked against ``expected``
     (kind -> names, for the kinds the caller declares)."""
-    want = csources.digest("kernel")
-    packaged = csources.ROOT / csources.library_file(csources.BINARIES["kernel"]["library"])
-    key = (want, tuple(sorted((k, tuple(v)) for k, v in (expected or {}).items())))
-    if key in _LOADED:
-        return _LOADED[key]
-    lib = None
-    if packaged.exists():
-        lib = KernelLibrary(packaged)
-        if lib.build_hash != want:
-            lib = None
-    if lib is None:
-        cached = cache_dir() / f"kernel-{want}" / Path(packaged).name
-        if not cached.exists():
-            if csources.find_compiler() is None:
-                raise RuntimeError(f"the dynamics kernel library {packaged} is missing or was built from other sources, "
-                                   "and no C compiler was found to rebuild it: reinstall cvt-fmu (pip install .) or "
-                                   "set $CC")
-            csources.compile_binary("kernel", cached)
-        lib = KernelLibrary(cached)
-    for kind, names in (expected or {}).items():
-        lib.check(kind, names)
-    _LOADED[key] = lib
-    return lib
+    path = library("kernel")
+    key = (str(path), tuple(sorted((k, tuple(v)) for k, v in (expected or {}).items())))
+    if key not in _LOADED:
+        lib = KernelLibrary(path)
+        for kind, names in (expected or {}).items():
+            lib.check(kind, names)
+        _LOADED[key] = lib
+    return _LOADED[key]

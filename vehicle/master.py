@@ -1,9 +1,10 @@
 """Fixed-step co-simulation master on FMPy's FMI 2 API.
 
 Jacobi scheme, the one libcosim and FMPy's SSP runner use: at each communication point every FMU's inputs are
-set from the outputs of the previous point, then every FMU steps. The FMI functions are called directly with
-preallocated arrays (FMPy's ``FMU2Slave`` wrappers add a few microseconds per call); every status is checked and
-a failing FMU raises :class:`CoSimulationError` with its log.
+set from the outputs of the previous point, then every FMU steps. FMPy loads and instantiates the FMUs; the loop
+itself runs in C (cvt_fmu/fmi/c/jacobi.c) on the FMUs' FMI functions with preallocated arrays, because a Python
+loop of ctypes calls cost about 18 us per step, a quarter of the co-simulation; every status is checked and a
+failing FMU raises :class:`CoSimulationError` with its log.
 """
 
 import ctypes
@@ -19,6 +20,8 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+
+from cvt_fmu.cache import library
 
 __all__ = ["Component", "System", "SimulationResult", "CoSimulationError", "simulate"]
 
@@ -52,11 +55,14 @@ class System:
 
 @dataclass
 class SimulationResult:
-    """Recorded time series: ``time`` and ``values['component.variable']`` (arrays), plus the final outputs."""
+    """Recorded time series: ``time`` and ``values['component.variable']`` (arrays), the final outputs, and (when
+    asked for) the wall time [s] spent in each component's FMI calls, by 'component: setReal + doStep' and
+    'component: getReal'."""
 
     time: np.ndarray
     values: dict
     final: dict
+    timing: dict = field(default_factory=dict)
 
     def __getitem__(self, key):
         return self.values[key]
@@ -113,56 +119,44 @@ class _Instance:
             raise self.error(what) from None
 
 
-class _Ports:
-    """The value references and preallocated buffers of one instance, and its raw FMI calls."""
+class _JacobiFmu(ctypes.Structure):
+    """Mirror of ``JacobiFmu`` (cvt_fmu/fmi/c/jacobi.c)."""
 
-    def __init__(self, instance, links, recorded):
-        self.instance = instance
-        fmu = instance.fmu
-        self.component, self.dll = fmu.component, fmu.dll
-        self.link_vr = (ctypes.c_uint * len(links))(*[instance.vr(v) for v in links])
-        self.values = (ctypes.c_double * len(links))()
-        self.rec_vr = (ctypes.c_uint * len(recorded))(*[instance.vr(v) for v in recorded])
-        self.rec_values = (ctypes.c_double * len(recorded))()
-        self.names = {**{v: (self.values, k) for k, v in enumerate(links)},
-                      **{v: (self.rec_values, k) for k, v in enumerate(recorded)}}
-        self.wiring = []  # (input value reference, source buffer, source slot)
-        self.in_vr = self.in_values = None
-        self.links = []
-
-    def connect(self, input_vr, source, slot):
-        self.wiring.append((input_vr, source, slot))
-        self.in_vr = (ctypes.c_uint * len(self.wiring))(*[w[0] for w in self.wiring])
-        self.in_values = (ctypes.c_double * len(self.wiring))()
-        self.links = [(k, src, slot) for k, (_, src, slot) in enumerate(self.wiring)]
-
-    def locate(self, name):
-        return self.names[name]
-
-    def gather(self):
-        if self.wiring:
-            values = self.in_values
-            for k, source, slot in self.links:
-                values[k] = source[slot]
-
-    def step(self, t, dt):
-        if self.wiring and self.dll.fmi2SetReal(self.component, self.in_vr, len(self.wiring), self.in_values) != 0:
-            raise self.instance.error(f"setReal at t = {t:g} s")
-        if self.dll.fmi2DoStep(self.component, t, dt, 1) != 0:
-            raise self.instance.error(f"step at t = {t:g} s")
-
-    def read_links(self, t):
-        n = len(self.link_vr)
-        if n and self.dll.fmi2GetReal(self.component, self.link_vr, n, self.values) != 0:
-            raise self.instance.error(f"getReal at t = {t:g} s")
-
-    def read_recorded(self, t):
-        n = len(self.rec_vr)
-        if n and self.dll.fmi2GetReal(self.component, self.rec_vr, n, self.rec_values) != 0:
-            raise self.instance.error(f"getReal at t = {t:g} s")
+    _fields_ = [("component", ctypes.c_void_p), ("set_real", ctypes.c_void_p), ("do_step", ctypes.c_void_p),
+                ("get_real", ctypes.c_void_p), ("n_inputs", ctypes.c_int), ("input_vr", ctypes.POINTER(ctypes.c_uint)),
+                ("input_source", ctypes.POINTER(ctypes.c_int)), ("input_values", ctypes.POINTER(ctypes.c_double)),
+                ("n_links", ctypes.c_int), ("link_vr", ctypes.POINTER(ctypes.c_uint)), ("link_offset", ctypes.c_int),
+                ("n_record", ctypes.c_int), ("record_vr", ctypes.POINTER(ctypes.c_uint)),
+                ("record_offset", ctypes.c_int)]
 
 
-def simulate(system, stop_time, step, record=(), record_interval=None, progress=False):
+_JACOBI = None
+
+
+def _jacobi():
+    """The C loop (cvt_fmu/fmi/c/jacobi.c): built with the wheel, or from the present sources into the cache."""
+    global _JACOBI
+    if _JACOBI is None:
+        lib = ctypes.CDLL(str(library("jacobi")))
+        f = lib.cvtfmu_jacobi
+        f.argtypes = [ctypes.POINTER(_JacobiFmu), ctypes.c_int, ctypes.POINTER(ctypes.c_double), ctypes.c_double,
+                      ctypes.c_long, ctypes.c_long, ctypes.c_long, ctypes.POINTER(ctypes.c_double), ctypes.c_int,
+                      ctypes.POINTER(ctypes.c_long), ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_long),
+                      ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_double)]
+        f.restype = ctypes.c_int
+        _JACOBI = f
+    return _JACOBI
+
+
+def _vrs(instance, names):
+    return (ctypes.c_uint * max(len(names), 1))(*[instance.vr(v) for v in names])
+
+
+def _pointer(dll, name):
+    return ctypes.cast(getattr(dll, name), ctypes.c_void_p).value
+
+
+def simulate(system, stop_time, step, record=(), record_interval=None, progress=False, timing=False):
     """Run the system from 0 to ``stop_time`` with the communication ``step``.
 
     Parameters
@@ -176,6 +170,8 @@ def simulate(system, stop_time, step, record=(), record_interval=None, progress=
         Recording period [s] (default: every step), a multiple of the step.
     progress : bool or str
         Show a progress bar (tqdm), labelled with the text if one is given.
+    timing : bool
+        Measure the wall time of each component's FMI calls (``SimulationResult.timing``).
 
     Returns
     -------
@@ -201,52 +197,82 @@ def simulate(system, stop_time, step, record=(), record_interval=None, progress=
             c, v = key.split(".", 1)
             if c not in instances:
                 raise ValueError(f"record {key!r}: no component {c!r}")
+            instances[c].variable(v)
             if v not in links[c] and v not in recorded[c]:
                 recorded[c].append(v)
-        ports = {n: _Ports(instances[n], links[n], recorded[n]) for n in order}
+        link_at, rec_at, offset = {}, {}, 0  # 'component.variable' -> column of a record row
+        for n in order:
+            link_at.update({(n, v): offset + k for k, v in enumerate(links[n])})
+            offset += len(links[n])
+        n_links, offset = offset, 0
+        for n in order:
+            rec_at.update({(n, v): n_links + offset + k for k, v in enumerate(recorded[n])})
+            offset += len(recorded[n])
+        width = n_links + offset
+        inputs = {n: [] for n in order}
         for (tc, tv), (sc, sv) in system.connections:
-            ports[tc].connect(instances[tc].vr(tv), ports[sc].values, links[sc].index(sv))
+            inputs[tc].append((tv, link_at[(sc, sv)]))
         for n in order:
             instances[n].call("enterInitializationMode", instances[n].fmu.enterInitializationMode)
             instances[n].call("exitInitializationMode", instances[n].fmu.exitInitializationMode)
-        for port in ports.values():
-            port.read_links(0.0)
-        rec_keys = [ports[c].locate(v) for c, v in (k.split(".", 1) for k in record)]
-        times, rows = [], []
-
-        def sample(t):
-            for port in ports.values():
-                port.read_recorded(t)
-            times.append(t)
-            rows.append([array[slot] for array, slot in rec_keys])
-
-        sample(0.0)
+        keep, fmus = [], (_JacobiFmu * len(order))()
+        rec_offset = 0
+        for i, n in enumerate(order):
+            inst, f = instances[n], fmus[i]
+            dll = inst.fmu.dll
+            arrays = (_vrs(inst, [v for v, _ in inputs[n]]),
+                      (ctypes.c_int * max(len(inputs[n]), 1))(*[src for _, src in inputs[n]]),
+                      (ctypes.c_double * max(len(inputs[n]), 1))(), _vrs(inst, links[n]), _vrs(inst, recorded[n]))
+            keep.append(arrays)
+            f.component = inst.fmu.component
+            f.set_real, f.do_step, f.get_real = (_pointer(dll, "fmi2SetReal"), _pointer(dll, "fmi2DoStep"),
+                                                 _pointer(dll, "fmi2GetReal"))
+            f.n_inputs, f.input_vr, f.input_source, f.input_values = len(inputs[n]), arrays[0], arrays[1], arrays[2]
+            f.n_links, f.link_vr = len(links[n]), arrays[3]
+            f.link_offset = link_at[(n, links[n][0])] if links[n] else 0
+            f.n_record, f.record_vr, f.record_offset = len(recorded[n]), arrays[4], rec_offset
+            rec_offset += len(recorded[n])
+        rows = np.zeros((n_steps // every + 1, width))
+        link_values = np.zeros(max(n_links, 1))
+        for i, n in enumerate(order):  # the outputs at the start
+            if links[n]:
+                values = instances[n].call("getReal", instances[n].fmu.getReal, list(keep[i][3][:len(links[n])]))
+                link_values[fmus[i].link_offset:fmus[i].link_offset + len(links[n])] = values
+            if recorded[n]:
+                values = instances[n].call("getReal", instances[n].fmu.getReal, list(keep[i][4][:len(recorded[n])]))
+                rows[0, n_links + fmus[i].record_offset:n_links + fmus[i].record_offset + len(recorded[n])] = values
+        rows[0, :n_links] = link_values[:n_links]
+        done, failed = ctypes.c_long(1), (ctypes.c_int(), ctypes.c_long(), ctypes.c_int())
+        run = _jacobi()
         bar = None
         if progress:
             from tqdm import tqdm
 
             bar = tqdm(total=n_steps, unit="step", mininterval=0.5, leave=False,
                        desc=progress if isinstance(progress, str) else None)
-        port_list = list(ports.values())
-        for k in range(n_steps):
-            t = k * step
-            for port in port_list:  # Jacobi: every input from the outputs of the last point
-                port.gather()
-            for port in port_list:
-                port.step(t, step)
-            for port in port_list:
-                port.read_links(t + step)
-            if (k + 1) % every == 0:
-                sample((k + 1) * step)
-            if bar is not None and k % 1000 == 0:
-                bar.update(1000 if k else 1)
+        spent = np.zeros(2 * len(order)) if timing else None
+        chunk = 2000
+        for k0 in range(0, n_steps, chunk):
+            k1 = min(k0 + chunk, n_steps)
+            bad = run(fmus, len(order), link_values.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), step, k0, k1,
+                      every, rows.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), width, ctypes.byref(done),
+                      *map(ctypes.byref, failed),
+                      None if spent is None else spent.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+            if bad:
+                call = ("setReal", "step", "getReal")[failed[0].value]
+                raise instances[order[bad - 1]].error(f"{call} at t = {failed[1].value * step:g} s")
+            if bar is not None:
+                bar.update(k1 - k0)
         if bar is not None:
             bar.close()
-        data = np.array(rows)
-        values = {key: data[:, j] for j, key in enumerate(record)}
-        final = {f"{n}.{v}": array[slot] for n in order for v in links[n] + recorded[n]
-                 for array, slot in [ports[n].locate(v)]}
-        return SimulationResult(np.array(times), values, final)
+        rows = rows[:done.value]
+        times = np.arange(done.value) * every * step
+        column = {**{f"{n}.{v}": c for (n, v), c in link_at.items()}, **{f"{n}.{v}": c for (n, v), c in rec_at.items()}}
+        values = {key: rows[:, column[key]] for key in record}
+        final = {key: rows[-1, c] for key, c in column.items()}
+        spent = {} if spent is None else {f"{n}: {call}": spent[2 * i + j] for i, n in enumerate(order)
+                                          for j, call in enumerate(("setReal + doStep", "getReal"))}
+        return SimulationResult(times, values, final, spent)
     finally:
         for inst in instances.values():
             try:

@@ -88,7 +88,5 @@ int cvt_step(const CvtModel *m, double *state, const double *inputs, double dt, 
 void cvt_contact_traction(const CvtModel *m, int i, double tilt, double fn, double u, double cv, double s, double *out);
 /* tilt angle of an ideal ratio on the design's geometry grid (saturated to the range) */
 double cvt_tilt_for_ratio(const CvtModel *m, double ratio);
-/* source hash the library was built from (set by the build), to detect a stale binary */
-const char *cvt_build_hash(void);
 
 #endif

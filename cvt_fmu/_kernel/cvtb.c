@@ -6,22 +6,31 @@
 
 static const unsigned char MAGIC[8] = {'C', 'V', 'T', 'B', '\r', '\n', 0x1a, '\n'};
 
+/* CRC-32 (reflected polynomial 0xEDB88320, as zlib), eight bytes at a time ("slicing by 8") */
 uint32_t cvtb_crc32(const unsigned char *p, size_t n) {
-    static uint32_t table[256];
+    static uint32_t table[8][256];
     static int ready = 0;
     uint32_t c = 0xFFFFFFFFu;
-    size_t i;
     if (!ready) {  /* idempotent: concurrent first calls write the same values */
         uint32_t k, v;
         int b;
         for (k = 0; k < 256; k++) {
             v = k;
             for (b = 0; b < 8; b++) v = (v & 1u) ? 0xEDB88320u ^ (v >> 1) : v >> 1;
-            table[k] = v;
+            table[0][k] = v;
         }
+        for (k = 0; k < 256; k++)
+            for (b = 1; b < 8; b++) table[b][k] = (table[b - 1][k] >> 8) ^ table[0][table[b - 1][k] & 0xFFu];
         ready = 1;
     }
-    for (i = 0; i < n; i++) c = table[(c ^ p[i]) & 0xFFu] ^ (c >> 8);
+    while (n >= 8) {
+        uint32_t lo = c ^ ((uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24);
+        c = table[7][lo & 0xFFu] ^ table[6][(lo >> 8) & 0xFFu] ^ table[5][(lo >> 16) & 0xFFu] ^ table[4][lo >> 24]
+            ^ table[3][p[4]] ^ table[2][p[5]] ^ table[1][p[6]] ^ table[0][p[7]];
+        p += 8;
+        n -= 8;
+    }
+    while (n--) c = table[0][(c ^ *p++) & 0xFFu] ^ (c >> 8);
     return c ^ 0xFFFFFFFFu;
 }
 

@@ -33,10 +33,6 @@
 #define MAX_SPEED 1e5            /* [rad/s]: a state beyond it is not credible and the step is rejected */
 #define SLIP_MIN_ROLLING 0.5     /* [m/s]: below this rolling speed the creep limit says nothing about traction */
 
-#ifndef CVT_BUILD_HASH
-#define CVT_BUILD_HASH "unknown"
-#endif
-
 typedef struct {
     int body;                   /* 0 input, 1 output, 2 idler */
     double load_share;
@@ -90,8 +86,6 @@ const char *cvt_layout(int kind, int i) {
 }
 
 size_t cvt_model_size(void) { return sizeof(CvtModel); }
-
-const char *cvt_build_hash(void) { return CVT_BUILD_HASH; }
 
 /* ---------------------------------------------------------------- interpolation helpers */
 static int locate(double x, double x0, double dx, int n, double *t) {
@@ -150,12 +144,13 @@ static void patch(const Contact *c, const double *tab, double lr, double beta, d
 /* traction force and spin moment of one contact, with d/dc and d/ds, at creep velocity c and spin rate s */
 typedef struct { double f, m, fc, fs, mc, ms, pmax, flim; } Traction;
 
-static void traction_corner(const Contact *c, int k, int l, double u_roll, const CvtModel *mdl, double cv, double s,
+/* u_pow: the rolling speed to the power of the film law, u^film_exponent (once per contact and substep) */
+static void traction_corner(const Contact *c, int k, int l, double u_pow, const CvtModel *mdl, double cv, double s,
                             Traction *out) {
     const double *sc = c->scalars + ((size_t)k * c->nl + l) * 5;
     const double *nw = c->newtonian + ((size_t)k * c->nl + l) * 2;
     double ay = sc[1], flim = sc[2], kappa = sc[3];
-    double h = sc[4] * pow(u_roll, mdl->film_exponent);
+    double h = sc[4] * u_pow;
     double sa = s * ay, v2 = cv * cv + sa * sa, v = sqrt(v2), rho, lr;
     if (h < mdl->film_min) h = mdl->film_min;
     out->pmax = sc[0];
@@ -184,7 +179,7 @@ static void traction_corner(const Contact *c, int k, int l, double u_roll, const
 }
 
 /* bilinear combination over the (tilt, log load) nodes of the contact */
-static void traction(const CvtModel *m, const Contact *c, double tilt, double log_fn, double u_roll, double cv, double s,
+static void traction(const CvtModel *m, const Contact *c, double tilt, double log_fn, double u_pow, double cv, double s,
                      Traction *out) {
     double tk, tl, w[4];
     int k = locate_nodes(tilt, c->tilts, c->nk, &tk), l = locate_nodes(log_fn, c->log_loads, c->nl, &tl), n, a, b;
@@ -194,7 +189,7 @@ static void traction(const CvtModel *m, const Contact *c, double tilt, double lo
         Traction t;
         a = n & 1; b = n >> 1;
         if (w[n] == 0.0 || (a && c->nk < 2) || (b && c->nl < 2)) continue;
-        traction_corner(c, k + a, l + b, u_roll, m, cv, s, &t);
+        traction_corner(c, k + a, l + b, u_pow, m, cv, s, &t);
         out->f += w[n] * t.f; out->m += w[n] * t.m; out->fc += w[n] * t.fc; out->fs += w[n] * t.fs;
         out->mc += w[n] * t.mc; out->ms += w[n] * t.ms; out->pmax += w[n] * t.pmax; out->flim += w[n] * t.flim;
     }
@@ -253,7 +248,7 @@ static double normal_force(const CvtModel *m, const double *in, int *limited) {
 static int body_index(int body) { return body == 0 ? 0 : body == 1 ? 3 : 2; }
 
 typedef struct {
-    double tilt, log_fn, fn, geo[MAXC][4], u[MAXC], w_load, torque_in, w_rel0, twist0, h;
+    double tilt, log_fn, fn, geo[MAXC][4], u[MAXC], upow[MAXC], w_load, torque_in, w_rel0, twist0, h;
     int fn_limited;
     Traction tr[MAXC];
     double c[MAXC], s[MAXC];
@@ -288,7 +283,7 @@ static void residual(const CvtModel *m, Step *st, const double *x0, const double
         Traction *tr = &st->tr[i];
         double dc[NX] = {0}, ds[NX] = {0};
         contact_state(m, st, x, i, &st->c[i], &st->s[i]);
-        traction(m, &m->contact[i], st->tilt, st->log_fn, st->u[i], st->c[i], st->s[i], tr);
+        traction(m, &m->contact[i], st->tilt, st->log_fn, st->upow[i], st->c[i], st->s[i], tr);
         dc[ib] = g[0]; dc[1] = -g[1]; ds[ib] = g[2]; ds[1] = -g[3];
         R[ib] += N * (tr->f * g[0] + tr->m * g[2]);
         R[1] -= tr->f * g[1] + tr->m * g[3];
@@ -394,6 +389,7 @@ static void prepare(const CvtModel *m, const double *state, const double *in, do
         /* film from the speeds at the start of the substep (lagged: the film changes slowly) */
         st->u[i] = 0.5 * (fabs(state[body_index(m->contact[i].body)] * st->geo[i][0])
                           + fabs(state[ST_w_roller] * st->geo[i][1]));
+        st->upow[i] = pow(st->u[i], m->film_exponent);
     }
 }
 
@@ -509,7 +505,7 @@ static void outputs(const CvtModel *m, const double *state, const double *in, in
         lim = m->max_creep * (c->body == 0 ? fabs(vb) : fabs(vr));
         if (fabs(st.tr[i].f) > 1e-9 * st.tr[i].flim && lim > 0.0) {
             double ratio;
-            traction(m, c, st.tilt, st.log_fn, st.u[i], st.tr[i].f > 0 ? lim : -lim, st.s[i], &cap);
+            traction(m, c, st.tilt, st.log_fn, st.upow[i], st.tr[i].f > 0 ? lim : -lim, st.s[i], &cap);
             ratio = fabs(cap.f) / fabs(st.tr[i].f);
             if (ratio < sf) sf = ratio;
             if (st.u[i] > SLIP_MIN_ROLLING && ratio < sf_rolling) sf_rolling = ratio;
@@ -806,6 +802,6 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
 /* the interpolated traction of contact i (for tests): out = F, M, dF/dc, dF/ds, dM/dc, dM/ds, p_max, F_lim */
 void cvt_contact_traction(const CvtModel *m, int i, double tilt, double fn, double u, double cv, double s, double *out) {
     Traction t;
-    traction(m, &m->contact[i], tilt, log10(fn), u, cv, s, &t);
+    traction(m, &m->contact[i], tilt, log10(fn), pow(u, m->film_exponent), cv, s, &t);
     out[0] = t.f; out[1] = t.m; out[2] = t.fc; out[3] = t.fs; out[4] = t.mc; out[5] = t.ms; out[6] = t.pmax; out[7] = t.flim;
 }

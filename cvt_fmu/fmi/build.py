@@ -14,7 +14,6 @@ Two runtimes share the FMI layer (``c/fmi2.c``):
 
 from __future__ import annotations
 
-import ctypes
 import hashlib
 import math
 import os
@@ -29,7 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__, container, csources
-from ..cache import cache_dir
+from ..cache import cache_dir, library
 from ..schema import UNITS, Interface, Variable
 
 __all__ = ["FmuSpec", "build_fmu", "binary", "runtime_package", "PLATFORMS", "zig_available"]
@@ -102,32 +101,22 @@ def zig_available() -> bool:
 
 
 def binary(name: str, platform: str = "linux64") -> Path:
-    """The shared library of FMI binary ``name`` ('fmi-cvt', 'fmi-python') for an FMI platform folder: the one
-    built with the wheel when it matches the present sources, else one compiled into the cache (the system
-    compiler for this machine's platform, zig for the others). Raises RuntimeError when neither is possible."""
+    """The shared library of FMI binary ``name`` ('fmi-cvt', 'fmi-python') for an FMI platform folder: for this
+    machine's platform :func:`cvt_fmu.cache.library`, for the others one cross-compiled with zig into the cache.
+    Raises RuntimeError when neither is possible."""
+    target_platform, _, zig_target = PLATFORMS[platform]
+    if target_platform == sys.platform:
+        return library(name)
     spec = csources.BINARIES[name]
-    want = csources.digest(name)
-    target_platform, suffix, zig_target = PLATFORMS[platform]
-    packaged = csources.ROOT / csources.library_file(spec["library"], target_platform)
-    if target_platform == sys.platform and packaged.exists() and _build_hash(packaged) == want:
-        return packaged
-    cached = cache_dir() / "fmi-binaries" / want / platform / Path(packaged).name
+    cached = cache_dir() / "binaries" / csources.digest(name) / platform / Path(
+        csources.library_file(spec["library"], target_platform)).name
     if cached.exists():
         return cached
-    if target_platform == sys.platform and csources.find_compiler():
-        return csources.compile_binary(name, cached)
-    if zig_available():
-        compiler = [sys.executable, "-m", "ziglang", "cc", "-target", zig_target]
-        return csources.compile_binary(name, cached, compiler, target_platform)
-    raise RuntimeError(f"no {platform} binary of {name}: the packaged one is missing or stale, and "
-                       + ("no C compiler was found (set $CC or reinstall cvt-fmu)" if target_platform == sys.platform
-                          else "cross-compiling needs the ziglang package (pip install 'cvt-fmu[cross]')"))
-
-
-def _build_hash(library: Path) -> str:
-    lib = ctypes.CDLL(str(library))
-    lib.cvtfmu_build_hash.restype = ctypes.c_char_p
-    return lib.cvtfmu_build_hash().decode()
+    if not zig_available():
+        raise RuntimeError(f"no {platform} binary of {name}: cross-compiling needs the ziglang package "
+                           "(pip install 'cvt-fmu[cross]')")
+    return csources.compile_binary(name, cached, [sys.executable, "-m", "ziglang", "cc", "-target", zig_target],
+                                   target_platform)
 
 
 def _fmi_variables(spec: FmuSpec) -> list[dict]:

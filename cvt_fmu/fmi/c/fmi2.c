@@ -20,12 +20,6 @@
 #include <string.h>
 
 #define MSG 512
-#ifndef CVT_BUILD_HASH
-#define CVT_BUILD_HASH "unknown"
-#endif
-
-const char *cvtfmu_build_hash(void) { return CVT_BUILD_HASH; }
-
 static const char *const CATEGORIES[] = {"logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError",
                                          "logStatusFatal", "logAll"};
 static const char *const STATE_NAMES[] = {"instantiated", "initialization mode", "step mode", "terminated",

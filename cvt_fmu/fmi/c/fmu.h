@@ -71,9 +71,6 @@ struct Instance {
 
 extern const Backend CVTFMU_BACKEND;  /* the backend this binary is linked with */
 
-/* hash of the sources the binary was built from (cvt_fmu/csources.py), to detect a stale binary */
-FMI2_Export const char *cvtfmu_build_hash(void);
-
 void *inst_alloc(const Instance *inst, size_t n);
 void inst_free(const Instance *inst, void *p);
 /* log a message with a status and category (always for warnings and worse, else when debug logging is on) */
