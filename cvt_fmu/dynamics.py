@@ -266,7 +266,9 @@ class DynamicCVT:
         self.state = np.zeros(len(layout["state"]))
         self.inputs = np.array([v.start for v in INPUTS])
         self.out = np.zeros(len(OUTPUT_NAMES))
-        self._ptrs = tuple(a.ctypes.data_as(_DP) for a in (self.state, self.inputs, self.out))
+        self._before = np.zeros(len(OUTPUT_NAMES))  # the outputs before the last step, for the notices
+        self.notices: list[str] = []  # what a host should hear (gross slip, force limited), as it began
+        self._ptrs = tuple(a.ctypes.data_as(_DP) for a in (self.state, self.inputs, self.out, self._before))
         self.reset()
 
     @property
@@ -292,14 +294,19 @@ class DynamicCVT:
     def advance(self, dt: float) -> int:
         """Advance by dt seconds with the present ``inputs`` array (in the order of :data:`INPUTS`).
 
-        Returns 0, or the kernel's error code; on an error the state is unchanged and ``message`` says why.
+        Returns 0, or the kernel's error code; on an error the state is unchanged and ``message`` says why. When
+        gross slip or the normal-force limit begins, the kernel's message joins ``notices``.
         """
-        state, inputs, out = self._ptrs
-        return self._lib.lib.cvt_step(self._model, state, inputs, dt, out, self._msg, 256)
+        state, inputs, out, before = self._ptrs
+        self._before[:] = self.out
+        rc = self._lib.lib.cvt_step(self._model, state, inputs, dt, out, self._msg, 256)
+        if rc == 0 and self._lib.lib.cvt_notice(before, out, inputs, self._msg, 256):
+            self.notices.append(self.message)
+        return rc
 
     @property
     def message(self) -> str:
-        """The kernel's last error message."""
+        """The kernel's last message (why a step failed, or the last notice)."""
         return self._msg.value.decode(errors="replace")
 
     def start(self, inputs: Mapping[str, float]) -> dict[str, float]:

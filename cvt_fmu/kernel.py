@@ -38,6 +38,8 @@ class KernelLibrary:
         lib.cvt_step.restype = _I
         lib.cvt_contact_traction.argtypes = [_V, _I, _D, _D, _D, _D, _D, _P]
         lib.cvt_contact_traction.restype = None
+        lib.cvt_notice.argtypes = [_V, _V, _V, ctypes.c_char_p, _I]
+        lib.cvt_notice.restype = _I
         lib.cvt_tilt_for_ratio.argtypes = [_V, _D]
         lib.cvt_tilt_for_ratio.restype = _D
         self.lib, self.path = lib, path

@@ -11,6 +11,7 @@ os.environ["CVT_FMU_CACHE"] = os.environ.get("CVT_FMU_TEST_CACHE",
                                              str(Path(__file__).resolve().parent.parent / "build" / "test-cache"))
 
 RPM = math.pi / 30.0
+VARIATORS = ("planetary", "half-toroidal", "full-toroidal")
 
 
 @pytest.fixture
@@ -75,3 +76,13 @@ def wltc_study(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("wltc3b")
     return out, run_study("midsize_wltc3b", out)
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory):
+    """Every CVT FMU: {(variator, runtime): path}, built once per session."""
+    from cvt_fmu.fmu import build_cvt_fmu
+
+    out = tmp_path_factory.mktemp("fmus")
+    return {(name, runtime): str(build_cvt_fmu(out / f"{name}-{runtime}.fmu", name, runtime=runtime))
+            for name in VARIATORS for runtime in ("native", "python")}

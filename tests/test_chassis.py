@@ -4,10 +4,11 @@ import math
 
 import numpy as np
 import pytest
-from conftest import run_model
 from scipy.integrate import solve_ivp
 
 from vehicle.chassis import Chassis
+
+from conftest import run_model
 
 P = Chassis.interface.defaults
 M_EFF = P["mass_kg"] + P["wheel_inertia_kg_m2"] / P["wheel_radius_m"] ** 2

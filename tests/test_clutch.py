@@ -4,9 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import run_model
 
 from vehicle.clutch import Clutch
+
+from conftest import run_model
 
 RPM = math.pi / 30
 P = Clutch.interface.defaults

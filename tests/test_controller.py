@@ -5,10 +5,11 @@ import math
 import control
 import numpy as np
 import pytest
-from conftest import run_model
 
 from vehicle.controller import RatioController, design_ratio_controller, plant
 from vehicle.engine import RPM
+
+from conftest import run_model
 
 OUT = ["ratio_command", "throttle", "target_engine_speed_rad_s", "requested_power_W", "speed_error"]
 

@@ -2,10 +2,11 @@
 
 import numpy as np
 import pytest
-from conftest import run_model
 
 from vehicle.driver import Cycle, Driver
 from vehicle.scenario import bundled_cycles, cycle_path
+
+from conftest import run_model
 
 OUT = ["accelerator_pedal", "brake_command", "target_speed_m_s", "target_speed_kmh", "cycle_duration_s"]
 # duration [s] and distance [km] of the cycles' README table

@@ -2,10 +2,11 @@
 
 import numpy as np
 import pytest
-from conftest import run_model
 
 from vehicle.clutch import Clutch
 from vehicle.engine import RPM, Engine, EngineMap, interp
+
+from conftest import run_model
 
 OUT = ["engine_torque_Nm", "fuel_rate_g_per_s", "fuel_mass_g", "fuel_energy_J", "engine_work_J", "engine_loss_J",
        "throttle", "fuel_cut", "bsfc_g_per_kWh"]

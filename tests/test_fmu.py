@@ -1,7 +1,6 @@
 """The CVT FMUs, native and Python-runtime: complete modelDescription, FMPy and libcosimpy runs, the two runtimes
 alike, parameters, state (also into a fresh instance), instances, and what a host may get wrong."""
 
-import ctypes
 import math
 import subprocess
 import sys
@@ -10,77 +9,20 @@ import zipfile
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description, simulate_fmu
+from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
 from fmpy.validation import validate_fmu
 
 from cvt_fmu.fmu import build_cvt_fmu
 from cvt_fmu.interface import cvt_interface
 
+from conftest import VARIATORS
+from fmu_host import Host
+
 W = 2000 * math.pi / 30
-NAMES = ("planetary", "half-toroidal", "full-toroidal")
 
 
-@pytest.fixture(scope="session")
-def fmus(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fmus")
-    return {(name, runtime): str(build_cvt_fmu(out / f"{name}-{runtime}.fmu", name, runtime=runtime))
-            for name in NAMES for runtime in ("native", "python")}
-
-
-class Host:
-    """A minimal FMPy host around one instance, with the log messages collected."""
-
-    def __init__(self, path, name="cvt", start=None, initialize=True):
-        self.md = read_model_description(path)
-        self.var = {v.name: v for v in self.md.modelVariables}
-        self.vr = {n: v.valueReference for n, v in self.var.items()}
-        self.messages = []
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        libc = ctypes.CDLL(None)
-        libc.calloc.restype = ctypes.c_void_p
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(lambda n, s: libc.calloc(n, s))
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(lambda p: libc.free(ctypes.c_void_p(p)))
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(path), instanceName=name,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        for key, value in (start or {}).items():
-            self.set(key, value)
-        if initialize:
-            self.fmu.enterInitializationMode()
-            self.fmu.exitInitializationMode()
-        self.t = 0.0
-
-    def _log(self, env, instance, status, category, message):
-        self.messages.append((status, category.decode(), message.decode()))
-
-    def set(self, name, value):
-        kind = self.var[name].type
-        setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}[kind]
-        setter([self.vr[name]], [value])
-
-    def get(self, *names):
-        return self.fmu.getReal([self.vr[n] for n in names])
-
-    def step(self, dt, n=1):
-        for _ in range(n):
-            self.fmu.doStep(self.t, dt)
-            self.t += dt
-
-    def errors(self):
-        return [m for s, c, m in self.messages if c == "logStatusError"]
-
-
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", VARIATORS)
 @pytest.mark.parametrize("runtime", ("native", "python"))
 def test_model_description_is_complete_and_valid(fmus, name, runtime):
     path = fmus[(name, runtime)]
@@ -306,10 +248,8 @@ def test_impossible_parameters_and_external_clamping(fmus, tmp_path):
     with pytest.raises(FMICallException):  # fmi2Discard: the step is rejected, the state kept
         ext.step(0.01)
     assert any("must be positive" in m for s, c, m in ext.messages if c == "logStatusDiscard")
-    ext.set("normal_force_command_N", 9000.0)  # beyond the tables: limited, flagged and logged
+    ext.set("normal_force_command_N", 2000.0)  # (beyond the tables: tests/test_hostile.py)
     ext.step(0.01)
-    assert ext.get("normal_force_limited", "contact_normal_force_N") == [1.0, 4000.0]
-    assert any("limited to 4000 N" in m for s, c, m in ext.messages if c == "logStatusWarning")
 
 
 def test_libcosimpy_runs_the_fmu_like_fmpy(fmus):

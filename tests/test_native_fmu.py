@@ -1,5 +1,6 @@
-"""The native CVT FMU in any FMI 2.0 host: a C host without Python, valgrind, sanitizers, the fuzz matrix, the
-sources compiled by FMPy, the cross-compiled binaries, the glibc it needs, and the cross-check files."""
+"""The native CVT FMU in any FMI 2.0 host: a C host without Python, valgrind and sanitizers (also on the fuzz mode of
+tests/test_hostile.py), the sources compiled by FMPy, the cross-compiled binaries, the glibc it needs, and the
+cross-check files."""
 
 import shutil
 import subprocess
@@ -16,32 +17,13 @@ from cvt_fmu.crosscheck import REFERENCE_OUTPUTS, TOLERANCES, write_cross_check
 from cvt_fmu.fmi.build import zig_available
 from cvt_fmu.fmu import build_cvt_fmu
 
-HOST_SOURCE = Path(__file__).parent / "host" / "fmi_host.c"
-CAUSALITY = {"parameter": "p", "input": "i", "output": "o", "local": "l"}
+from fmu_host import compile_host, extract
 
 
 @pytest.fixture(scope="module")
 def native(tmp_path_factory):
     out = tmp_path_factory.mktemp("native")
     return build_cvt_fmu(out / "ht.fmu", "half-toroidal"), out
-
-
-def compile_host(target, sanitize=False):
-    flags = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g"] if sanitize else ["-O1", "-g"]
-    subprocess.run(["cc", "-std=c99", "-D_POSIX_C_SOURCE=200809L", *flags, "-Wall", f"-I{csources.fmi_headers()}",
-                    "-o", str(target), str(HOST_SOURCE), "-ldl", "-lm"], check=True, capture_output=True, text=True)
-    return target
-
-
-def extract(fmu, folder):
-    shutil.rmtree(folder, ignore_errors=True)
-    with zipfile.ZipFile(fmu) as z:
-        z.extractall(folder)
-    md = read_model_description(str(fmu))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    types = "".join(v.type[0] for v in md.modelVariables)
-    causes = "".join(CAUSALITY[v.causality] for v in md.modelVariables)
-    return [str(folder), md.coSimulation.modelIdentifier, md.guid, types, causes], vr
 
 
 def host_run(host, args, vr, seconds, prefix=(), env=None):
@@ -89,20 +71,6 @@ def test_address_and_undefined_behaviour_sanitizers(native, tmp_path):
     assert r.returncode == 0 and "runtime error" not in r.stderr, r.stderr[-3000:]
     r = subprocess.run([str(host), "fuzz", *args], capture_output=True, text=True, timeout=1800, env=env)
     assert r.returncode == 0 and "runtime error" not in r.stderr and r.stdout.startswith("ok"), r.stdout + r.stderr[-3000:]
-
-
-@pytest.mark.parametrize("runtime", ("native", "python"))
-def test_fuzz_in_a_c_host(native, tmp_path, runtime):
-    """NaN, inf, +-1e30 and 0 on every variable before and after initialization, steps of 0, -0.01, 10 and 1000 s,
-    calls out of order, bad state blobs, 50 instances: no crash, no hang, no non-finite output with fmi2OK, no
-    fmi2Fatal (the host says FAIL and exits 1 otherwise). The Python-runtime FMU loads its own interpreter here."""
-    fmu = native[0] if runtime == "native" else build_cvt_fmu(tmp_path / "py.fmu", "planetary", runtime="python")
-    args, _ = extract(fmu, tmp_path / "x")
-    r = subprocess.run([str(compile_host(tmp_path / "host")), "fuzz", *args], capture_output=True, text=True,
-                       timeout=1800, env={})
-    assert r.returncode == 0 and r.stdout.startswith("ok"), r.stdout + r.stderr
-    calls, refused = map(int, r.stdout.split()[1:])
-    assert refused > 1000 and calls > refused  # the bad calls were refused, the good ones done
 
 
 @pytest.mark.slow

@@ -97,6 +97,19 @@ def test_wltc_study_writes_its_results_and_reports_the_cvt_effect(wltc_study):
     assert "targets met: True" in summary["controller"]
 
 
+def test_the_python_runtime_cvt_gives_the_native_fuel_on_the_wltc(cycle_runs):
+    from dataclasses import replace
+
+    from vehicle.study import run_variant, summarise
+
+    scenario, _, native = cycle_runs["wltc3b"]
+    assert scenario.cvt_runtime == "native"  # the default
+    python = replace(scenario, cvt={**scenario.cvt, "runtime": "python"})
+    summary = summarise(python, "cvt", run_variant(python, "cvt"))
+    assert summary["fuel_g"] == pytest.approx(native["fuel_g"], rel=1e-6)
+    assert summary["energy_kJ"]["cvt_bearing"] == pytest.approx(native["energy_kJ"]["cvt_bearing"], rel=1e-6)
+
+
 def read_series(path):
     with open(path) as fh:
         rows = list(csv.reader(fh))

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
-from conftest import run_model
 
 from vehicle.transmission import SIX_SPEED_RATIOS, Transmission
+
+from conftest import run_model
 
 OUT = ["input_speed_rad_s", "output_torque_Nm", "actual_ratio", "gear", "energy_input_J", "energy_output_J",
        "energy_loss_J", "energy_shaft_damping_J", "energy_kinetic_J", "energy_elastic_J"]

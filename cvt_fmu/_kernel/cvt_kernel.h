@@ -88,5 +88,8 @@ int cvt_step(const CvtModel *m, double *state, const double *inputs, double dt, 
 void cvt_contact_traction(const CvtModel *m, int i, double tilt, double fn, double u, double cv, double s, double *out);
 /* tilt angle of an ideal ratio on the design's geometry grid (saturated to the range) */
 double cvt_tilt_for_ratio(const CvtModel *m, double ratio);
+/* what a host should hear once, when it begins between the outputs `before` and `after` of a step (gross slip,
+   the normal force limited to the tables): 1 and the message, else 0 */
+int cvt_notice(const double *before, const double *after, const double *inputs, char *msg, int len);
 
 #endif

@@ -628,6 +628,24 @@ int cvt_step(const CvtModel *m, double *state, const double *in, double dt, doub
     return 0;
 }
 
+int cvt_notice(const double *before, const double *after, const double *in, char *msg, int len) {
+    int slip = after[OUT_gross_slip] != 0.0 && before[OUT_gross_slip] == 0.0;
+    int limited = after[OUT_normal_force_limited] != 0.0 && before[OUT_normal_force_limited] == 0.0;
+    if (!slip && !limited) return 0;
+    snprintf(msg, len, "%s%s%s", slip ? "gross slip: the demand exceeds the traction capacity" : "",
+             slip && limited ? "; " : "", limited ? "the normal force was limited to the range of the contact tables" : "");
+    if (slip) {
+        size_t n = strlen(msg);
+        snprintf(msg + n, len - n, " (traction safety factor %.3f < 1 at input torque %g N m)",
+                 after[OUT_traction_safety_factor], in[IN_input_torque_Nm]);
+    }
+    if (limited) {
+        size_t n = strlen(msg);
+        snprintf(msg + n, len - n, " (normal force %g N)", after[OUT_contact_normal_force_N]);
+    }
+    return 1;
+}
+
 double cvt_tilt_for_ratio(const CvtModel *m, double ratio) {
     int saturated;
     return tilt_for_ratio(m, ratio, &saturated);

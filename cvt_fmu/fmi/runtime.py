@@ -8,7 +8,8 @@ A model of such an FMU is a plain object made by a factory ``factory(parameters,
   name. Raise :class:`cvt_fmu._checks.StepRejected` (its state unchanged) when it cannot advance;
 * ``outputs``: the present outputs by name;
 * ``get_state() -> bytes`` and ``set_state(bytes)``;
-* optionally ``time``: set to the host's communication point before each step.
+* optionally ``time``: set to the host's communication point before each step;
+* optionally ``notices``: a list of messages the host should see as warnings (emptied after each step).
 
 Every method of :class:`Adapter` returns a status instead of raising: the C side never sees a Python exception for
 anything a model or a host can do.
@@ -63,11 +64,18 @@ class Adapter:
         return self._outputs(self.model.outputs)
 
     def step(self, t: float, dt: float, values: tuple) -> tuple:
-        """(0, outputs), (1, why the step was rejected: state unchanged) or (2, what went wrong)."""
+        """(0, outputs), (0, outputs, warning), (1, why the step was rejected: state unchanged) or (2, what went
+        wrong)."""
         try:
             if self._timed:
                 self.model.time = t
-            return 0, self._outputs(self.model.step(dt, dict(zip(self.inputs, values))))
+            outputs = self._outputs(self.model.step(dt, dict(zip(self.inputs, values))))
+            notices = getattr(self.model, "notices", None)
+            if notices:
+                text = "; ".join(notices)
+                notices.clear()
+                return 0, outputs, text
+            return 0, outputs
         except StepRejected as err:
             return 1, f"{err}"
         except Exception as err:  # noqa: BLE001 - reported to the host as fmi2Error

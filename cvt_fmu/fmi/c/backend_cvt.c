@@ -20,7 +20,6 @@ typedef struct {
     int parameter[CVT_N_PARAMETER], input[CVT_N_INPUT], output[CVT_N_OUTPUT], speed, ratio;
     CvtModel *model;
     double state[CVT_N_STATE], inputs[CVT_N_INPUT], outputs[CVT_N_OUTPUT];
-    int reported_slip, reported_limit;
 } CvtData;
 
 static int map_variables(Instance *inst, CvtData *d, int kind, int n, int *index, int causality, char *msg, size_t len) {
@@ -92,27 +91,20 @@ static int cvt_initialize(Instance *inst, char *msg, size_t len) {
     cvt_initial_state(d->model, d->state, inst->values[d->speed], inst->values[d->ratio]);
     for (i = 0; i < CVT_N_INPUT; i++) d->inputs[i] = inst->values[d->input[i]];
     if (cvt_step(d->model, d->state, d->inputs, 0.0, d->outputs, msg, (int)len) != 0) return 1;
-    d->reported_slip = d->reported_limit = 0;
     cvt_outputs(inst, d);
     return 0;
 }
 
 static int cvt_do_step(Instance *inst, double t, double dt, char *msg, size_t len) {
     CvtData *d = (CvtData *)inst->model;
+    double before[CVT_N_OUTPUT];
     int i;
     for (i = 0; i < CVT_N_INPUT; i++) d->inputs[i] = inst->values[d->input[i]];
+    memcpy(before, d->outputs, sizeof(before));
     if (cvt_step(d->model, d->state, d->inputs, dt, d->outputs, msg, (int)len) != 0) return STEP_DISCARD;
     cvt_outputs(inst, d);
-    /* say it once when the variator starts to slide or the clamping force leaves the tables */
-    if (d->outputs[OUT_gross_slip] != 0.0 && !d->reported_slip)
-        inst_log(inst, fmi2Warning, "logStatusWarning", "t = %g s: gross slip, traction safety factor %.3f < 1 (input "
-                 "torque %g N m): the demand exceeds the traction capacity", t + dt,
-                 d->outputs[OUT_traction_safety_factor], d->inputs[IN_input_torque_Nm]);
-    if (d->outputs[OUT_normal_force_limited] != 0.0 && !d->reported_limit)
-        inst_log(inst, fmi2Warning, "logStatusWarning", "t = %g s: the normal force was limited to %g N, the range of "
-                 "the contact tables", t + dt, d->outputs[OUT_contact_normal_force_N]);
-    d->reported_slip = d->outputs[OUT_gross_slip] != 0.0;
-    d->reported_limit = d->outputs[OUT_normal_force_limited] != 0.0;
+    if (cvt_notice(before, d->outputs, d->inputs, msg, (int)len))
+        inst_log(inst, fmi2Warning, "logStatusWarning", "t = %g s: %s", t + dt, msg);
     return STEP_OK;
 }
 

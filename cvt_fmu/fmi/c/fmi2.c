@@ -451,6 +451,10 @@ static fmi2Status get_numbers(fmi2Component c, const char *call, const fmi2Value
     size_t i;
     if (inst == NULL) return fmi2Error;
     if ((s = may_get(inst, call)) != fmi2OK || (s = check_refs(inst, call, vr, nvr, value, type)) != fmi2OK) return s;
+    for (i = 0; i < nvr; i++)  /* a failed model may hold a non-finite output: never hand it over with fmi2OK */
+        if (inst->vars[vr[i]].causality == CAUSALITY_OUTPUT && !isfinite(inst->values[vr[i]]))
+            return refuse(inst, call, "the output %s is not finite (%s)", inst->vars[vr[i]].name,
+                          inst->failure ? inst->failure : "the model failed");
     for (i = 0; i < nvr; i++) {
         double x = inst->values[vr[i]];
         if (type == VAR_REAL) ((fmi2Real *)value)[i] = x;
