@@ -7,13 +7,14 @@ its inputs, never on a hand-bumped version: editing the physics makes new tables
 from __future__ import annotations
 
 import ctypes
+import functools
 import hashlib
 import os
 from pathlib import Path
 
 from . import csources
 
-__all__ = ["cache_dir", "source_hash", "library", "build_hash"]
+__all__ = ["cache_dir", "source_hash", "library", "build_hash", "per_file_state"]
 
 
 def cache_dir() -> Path:
@@ -24,12 +25,34 @@ def cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "cvt-fmu"
 
 
+def per_file_state(function):
+    """Memoise ``function(*paths)`` in this process on the paths and the files' state (modification time and
+    size): a file that changes is read again. For readers of data and source files that many calls share."""
+    cached = functools.lru_cache(maxsize=256)(lambda *key: function(*key[0::2]))
+
+    def wrapper(*paths):
+        key = []
+        for p in paths:
+            st = os.stat(p)
+            key += [os.fspath(p), (st.st_mtime_ns, st.st_size)]
+        return cached(*key)
+
+    return functools.wraps(function)(wrapper)
+
+
 def source_hash(*files: str | os.PathLike) -> str:
     """Hash (16 hex digits) of the content of the files (paths relative to this package, or absolute)."""
     root = Path(__file__).parent
+    return _content_hash(*(str(root / f) for f in sorted(str(f) for f in files)))
+
+
+@per_file_state
+def _content_hash(*paths) -> str:
+    root = str(Path(__file__).parent)
     h = hashlib.sha256()
-    for f in sorted(str(f) for f in files):
-        h.update(f.encode() + b"\0" + (root / f).read_bytes())
+    for f in paths:
+        rel = os.path.relpath(f, root) if f.startswith(root) else f
+        h.update(rel.encode() + b"\0" + Path(f).read_bytes())
     return h.hexdigest()[:16]
 
 

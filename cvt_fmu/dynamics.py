@@ -177,6 +177,29 @@ class DynamicParameters:
         object.__setattr__(self, "clamping_mode", Clamping(self.clamping_mode))
         check_range("normal_force_max_N", self.normal_force_max_N, self.normal_force_min_N, 1e6, lo_open=True)
 
+    def inertias_kg_m2(self, variator: Variator) -> dict[str, float]:
+        """The inertias [kg m^2] of a variator under these parameters: input disc (with the lumped input inertia),
+        one roller, idler, output disc; None takes the geometry's."""
+        j = variator.inertias_kg_m2()
+        value = {"input": self.input_disc_inertia_kg_m2, "roller": self.roller_inertia_kg_m2,
+                 "idler": self.idler_inertia_kg_m2, "output": self.output_disc_inertia_kg_m2}
+        out = {k: j[k] if v is None else v for k, v in value.items()}
+        out["input"] += self.lumped_input_inertia_kg_m2
+        return out
+
+    def normal_force(self, input_torque_Nm):
+        """Normal force [N] of the input contact under the clamping law, as the kernel applies it (normal_force()
+        in cvt_fmu/_kernel/dynamics.c): the constant force, or the cam's preload + gain |input torque| limited to
+        the tables' range. Vectorised over the torque [N m]. External clamping has no law of its own: ValueError."""
+        t = np.abs(np.asarray(input_torque_Nm, dtype=float))
+        if self.clamping_mode == Clamping.CONSTANT:
+            return np.full_like(t, self.normal_force_N)
+        if self.clamping_mode == Clamping.CAM:
+            return np.clip(self.cam_preload_N + self.cam_gain_N_per_Nm * t, self.normal_force_min_N,
+                           self.normal_force_max_N)
+        raise ValueError(f"clamping_mode = {int(self.clamping_mode)} (external) takes its normal force from the "
+                         "host: no clamping law to evaluate")
+
     @property
     def table_forces_N(self) -> np.ndarray:
         """Normal-force nodes of the contact tables: the constant force, or 5 log-spaced ones over the range."""
@@ -274,12 +297,7 @@ class DynamicCVT:
     @property
     def inertias_kg_m2(self) -> dict[str, float]:
         """The inertias in use: input (with the lumped one), roller (one), idler, output [kg m^2]."""
-        p, j = self.parameters, self.variator.inertias_kg_m2()
-        value = {"input": p.input_disc_inertia_kg_m2, "roller": p.roller_inertia_kg_m2,
-                 "idler": p.idler_inertia_kg_m2, "output": p.output_disc_inertia_kg_m2}
-        out = {k: j[k] if v is None else v for k, v in value.items()}
-        out["input"] += p.lumped_input_inertia_kg_m2
-        return out
+        return self.parameters.inertias_kg_m2(self.variator)
 
     def reset(self, input_speed_rad_s: float = 0.0, ideal_ratio: float = 1.0) -> None:
         """Rolling without creep at the input speed and the ideal ratio (saturated to the range); energies zero;

@@ -1,18 +1,21 @@
-"""Efficiency maps over ideal ratio x input torque x input speed x normal force, computed in parallel."""
+"""Efficiency maps over ideal ratio x input torque x input speed x normal force, computed in parallel; and the
+operating map of one design under its own clamping law (the quasi-static mode's CVT), cached."""
 
+import hashlib
 import json
 import os
-from concurrent.futures import ProcessPoolExecutor
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ._checks import check_positive
+from .executor import Executor
 from .steady import DEFAULT_MAX_CREEP, torque_sweep
 from .traction import DEFAULT_QUADRATURE, Quadrature
 
-__all__ = ["EfficiencyMap", "efficiency_map", "MAP_QUANTITIES"]
+__all__ = ["EfficiencyMap", "efficiency_map", "MAP_QUANTITIES", "OperatingMap", "operating_map", "OPERATING_QUANTITIES"]
 
 # quantity name -> function of an OperatingPoint
 MAP_QUANTITIES = {
@@ -114,7 +117,8 @@ def _row(args):
 
 
 def efficiency_map(variator, ideal_ratios, input_torques_Nm, input_speeds_rad_s, normal_forces_N, *,
-                   max_creep=DEFAULT_MAX_CREEP, quadrature: Quadrature = DEFAULT_QUADRATURE, workers=None):
+                   max_creep=DEFAULT_MAX_CREEP, quadrature: Quadrature = DEFAULT_QUADRATURE, workers=None,
+                   executor: Executor | None = None):
     """Compute an :class:`EfficiencyMap`; rows of torques run in parallel processes.
 
     Parameters
@@ -125,7 +129,9 @@ def efficiency_map(variator, ideal_ratios, input_torques_Nm, input_speeds_rad_s,
     max_creep, quadrature
         As in :func:`cvt_fmu.steady.steady_state`.
     workers : int, optional
-        Number of processes (default: the number of CPUs; 1 runs in this process).
+        Number of processes of the local executor (default: the number of CPUs; 1 runs in this process).
+    executor : Executor, optional
+        Where the rows run (default: a local process pool of ``workers``).
     """
     forces = np.array([check_positive("normal_forces_N", f) for f in normal_forces_N], dtype=float)
     speeds = np.array([check_positive("input_speeds_rad_s", w) for w in input_speeds_rad_s], dtype=float)
@@ -134,12 +140,7 @@ def efficiency_map(variator, ideal_ratios, input_torques_Nm, input_speeds_rad_s,
     for r in ratios:
         variator.tilt_angle(r)  # validates the ratio range before any work starts
     jobs = [(variator, fn, w, r, torques.tolist(), max_creep, quadrature) for fn in forces for w in speeds for r in ratios]
-    workers = workers or os.cpu_count() or 1
-    if workers == 1:
-        rows = list(map(_row, jobs))
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            rows = list(pool.map(_row, jobs, chunksize=max(1, len(jobs) // (4 * workers))))
+    rows = (executor or Executor(workers=workers)).map(_row, jobs)
     shape = (len(forces), len(speeds), len(ratios), len(torques))
     feasible = np.array([[op is not None for op in row] for row in rows]).reshape(shape)
     nan_row = [np.nan] * len(MAP_QUANTITIES)
@@ -147,3 +148,211 @@ def efficiency_map(variator, ideal_ratios, input_torques_Nm, input_speeds_rad_s,
     values = {name: table[..., k] for k, name in enumerate(MAP_QUANTITIES)}
     params = dict(variator.parameters(), max_creep=max_creep, quadrature=[quadrature.n_transverse, quadrature.n_rolling])
     return EfficiencyMap(variator.name, params, forces, speeds, ratios, torques, values, feasible)
+
+
+# ------------------------------------------------------------------------------------- operating map of a design
+OPERATING_QUANTITIES = ("output_torque_Nm", "actual_ratio", "loss_slip_W", "loss_spin_W", "loss_bearing_W",
+                        "traction_safety_factor", "normal_force_N")
+# stored and interpolated as the output torque referred to the input (times the ideal ratio) and the speed
+# efficiency (actual over ideal ratio): nearly linear over the ratio, where the torque and speed ratio are not
+_REFERRED = {"output_torque_Nm": 1.0, "actual_ratio": -1.0}  # exponent of the ideal ratio
+# the map's sources: the steady physics and this module (the map's cache follows their content)
+_MAP_SOURCES = ("steady.py", "traction.py", "ehl.py", "hertz.py", "variators.py", "bearings.py", "materials.py",
+                "maps.py", "dynamics.py")
+
+
+@dataclass
+class OperatingMap:
+    """Steady operating points of one CVT design under its own clamping law, on a grid input speed x ideal ratio x
+    input torque: the CVT of the quasi-static mode (vehicle/quasistatic.py).
+
+    Attributes
+    ----------
+    variator : str
+    setup : dict
+        The design (variator and dynamic parameters), the axes and the cache key.
+    input_speed_rad_s, ideal_ratio, input_torque_Nm : ndarray
+        Grid axes (increasing).
+    values : dict of ndarray
+        :data:`OPERATING_QUANTITIES`, each of shape (speeds, ratios, torques) (the output torque times the ideal
+        ratio and the actual over the ideal ratio, the quantities interpolated). A demand beyond the traction
+        capacity has no steady state: such nodes hold the values of the largest transmissible torque of their row
+        (so that interpolation stays monotonic) and are False in ``feasible``.
+    feasible : ndarray of bool
+    """
+
+    variator: str
+    setup: dict
+    input_speed_rad_s: np.ndarray
+    ideal_ratio: np.ndarray
+    input_torque_Nm: np.ndarray
+    values: dict = field(repr=False)
+    feasible: np.ndarray = field(repr=False)
+
+    def save(self, path):
+        """Write the map to ``path`` (.npz, the set-up as JSON inside)."""
+        np.savez_compressed(path, setup=json.dumps(self.setup), input_speed_rad_s=self.input_speed_rad_s,
+                            ideal_ratio=self.ideal_ratio, input_torque_Nm=self.input_torque_Nm,
+                            feasible=self.feasible, **self.values)
+
+    @classmethod
+    def load(cls, path) -> "OperatingMap":
+        with np.load(path) as data:
+            arrays = {k: data[k] for k in data.files}
+        setup = json.loads(str(arrays.pop("setup")))
+        return cls(setup["variator"], setup, arrays.pop("input_speed_rad_s"), arrays.pop("ideal_ratio"),
+                   arrays.pop("input_torque_Nm"), feasible=arrays.pop("feasible"),
+                   values={k: arrays[k] for k in OPERATING_QUANTITIES})
+
+    def __post_init__(self):
+        # each quantity (and feasibility) flattened speed-major: a lookup gathers only the quantities it needs
+        self._q = {name: np.ascontiguousarray(self.values[name], dtype=float).ravel() for name in OPERATING_QUANTITIES}
+        self._q["feasible"] = self.feasible.astype(float).ravel()
+        n_t = len(self.input_torque_Nm)
+        self._rows = np.array([0, n_t, len(self.ideal_ratio) * n_t, (len(self.ideal_ratio) + 1) * n_t])
+
+    def at_output_torque(self, speed, ratio, output_torque, quantities=OPERATING_QUANTITIES):
+        """The operating points that deliver ``output_torque`` [N m] at input ``speed`` [rad/s] and ideal
+        ``ratio`` (arrays): dict of the ``quantities`` (default :data:`OPERATING_QUANTITIES`) plus
+        ``input_torque_Nm`` and ``limited`` (True where the demand exceeds the traction capacity: the point is the
+        capacity's)."""
+        speed, ratio, t_out = _flat(speed, ratio, output_torque)
+        cell = self._cell(speed, ratio)
+        r = np.clip(ratio, self.ideal_ratio[0], self.ideal_ratio[-1])
+        t = t_out * r  # referred to the input, as stored; nearly the input torque itself
+        axis, n_t = self.input_torque_Nm, len(self.input_torque_Nm)
+        k, _ = _locate(axis, t)
+        for _ in range(n_t):  # walk the torque cells (the output torque rises with the input torque)
+            lo, hi = self._bilinear("output_torque_Nm", cell, k), self._bilinear("output_torque_Nm", cell, k + 1)
+            step = np.where((t < lo) & (k > 0), -1, np.where((t > hi) & (k < n_t - 2), 1, 0))
+            if not step.any():
+                break
+            k = k + step
+        frac = np.clip(np.divide(t - lo, hi - lo, out=np.zeros_like(t), where=hi > lo), 0.0, 1.0)
+        out = self._trilinear(quantities, cell, k, frac, r)
+        scale = 1e-9 * np.abs(t) + 1e-9
+        out["limited"] = (t > hi + scale) | (t < lo - scale)
+        return out
+
+    def at_input_torque(self, speed, ratio, input_torque, quantities=OPERATING_QUANTITIES):
+        """The operating points at input ``speed`` [rad/s], ideal ``ratio`` and ``input_torque`` [N m]; as
+        :meth:`at_output_torque` (``limited``: beyond the capacity or the torque axis)."""
+        speed, ratio, t_in = _flat(speed, ratio, input_torque)
+        cell = self._cell(speed, ratio)
+        k, frac = _locate(self.input_torque_Nm, t_in)
+        out = self._trilinear(quantities, cell, k, frac, np.clip(ratio, self.ideal_ratio[0], self.ideal_ratio[-1]))
+        feasible = self._trilinear(("feasible",), cell, k, frac, None)["feasible"]
+        out["limited"] = (feasible < 1.0 - 1e-12) | (t_in > self.input_torque_Nm[-1]) | (t_in < self.input_torque_Nm[0])
+        return out
+
+    def _cell(self, speed, ratio):
+        """The (speed, ratio) cell of each point (its first node's flat index at torque 0) and the bilinear
+        weights of the nodes (i, j), (i, j + 1), (i + 1, j), (i + 1, j + 1); the coordinates clamped to the
+        grid."""
+        i, a = _locate(self.input_speed_rad_s, speed)
+        j, b = _locate(self.ideal_ratio, ratio)
+        base = (i * len(self.ideal_ratio) + j) * len(self.input_torque_Nm)
+        return base[:, None] + self._rows, np.stack(((1 - a) * (1 - b), (1 - a) * b, a * (1 - b), a * b), axis=1)
+
+    def _bilinear(self, name, cell, k):
+        nodes, w = cell
+        return np.sum(w * self._q[name][nodes + k[:, None]], axis=1)
+
+    def _trilinear(self, quantities, cell, k, c, r):
+        out = {}
+        for name in quantities:
+            v = (1 - c) * self._bilinear(name, cell, k) + c * self._bilinear(name, cell, k + 1)
+            out[name] = v / r ** _REFERRED[name] if name in _REFERRED else v
+        out["input_torque_Nm"] = self.input_torque_Nm[k] + c * (self.input_torque_Nm[k + 1] - self.input_torque_Nm[k])
+        return out
+
+
+def _flat(*arrays):
+    return (a.ravel() for a in np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, float)) for x in arrays)))
+
+
+_LOADED: dict = {}  # operating maps read or computed in this process, by cache file and key
+
+
+def _locate(axis, x):
+    """Index k and fraction of ``x`` in the increasing ``axis`` (clamped to its ends)."""
+    x = np.clip(np.asarray(x, float), axis[0], axis[-1])
+    k = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, len(axis) - 2)
+    return k, (x - axis[k]) / (axis[k + 1] - axis[k])
+
+
+def _operating_row(args):
+    """One row of an operating map: the steady points at one input speed and ratio over the torques."""
+    from .steady import TractionLimitError, steady_state
+
+    variator, parameters, speed, ratio, torques = args
+    forces = parameters.normal_force(torques)
+    row = []
+    for t, fn in zip(torques, forces):
+        try:
+            op = steady_state(variator, speed, float(fn), ideal_ratio=ratio, input_torque_Nm=float(t),
+                              max_creep=parameters.max_creep)
+        except TractionLimitError:
+            row.append(None)
+            continue
+        row.append((op.output_torque_Nm, op.actual_ratio, op.power_loss.slip, op.power_loss.spin,
+                    op.power_loss.bearing, min(op.traction_safety_factor, 1e6), float(fn)))
+    return row
+
+
+def operating_map(variator, parameters, input_speeds_rad_s, ideal_ratios, input_torques_Nm,
+                  executor: Executor | None = None, cache: bool = True) -> OperatingMap:
+    """The :class:`OperatingMap` of a design (a Variator and the :class:`cvt_fmu.dynamics.DynamicParameters` of
+    its clamping law and creep limit) on the given axes: from the cache when it holds it (keyed on the design, the
+    axes and the content of the physics sources), else computed with the steady solver, rows in parallel on
+    ``executor`` (default: a local process pool), and cached."""
+    from .cache import cache_dir, source_hash
+
+    speeds = np.array([check_positive("input_speeds_rad_s", w) for w in input_speeds_rad_s], dtype=float)
+    ratios = np.asarray(ideal_ratios, dtype=float)
+    torques = np.asarray(input_torques_Nm, dtype=float)
+    for name, axis in (("input_speeds_rad_s", speeds), ("ideal_ratios", ratios), ("input_torques_Nm", torques)):
+        if len(axis) < 2 or np.any(np.diff(axis) <= 0):
+            raise ValueError(f"{name} must have at least two increasing values")
+    for r in ratios:
+        variator.tilt_angle(r)  # validates the ratio range before any work starts
+    parameters.normal_force(0.0)  # a clamping law to evaluate
+    design = {"variator": variator.parameters(), "clamping_mode": int(parameters.clamping_mode),
+              **{k: getattr(parameters, k) for k in ("normal_force_N", "cam_preload_N", "cam_gain_N_per_Nm",
+                                                     "normal_force_min_N", "normal_force_max_N", "max_creep")}}
+    axes = {"input_speed_rad_s": speeds.tolist(), "ideal_ratio": ratios.tolist(), "input_torque_Nm": torques.tolist()}
+    code = source_hash(*_MAP_SOURCES)
+    key = hashlib.sha256(json.dumps([design, axes, code], sort_keys=True, default=str).encode()).hexdigest()[:16]
+    path = cache_dir() / "maps" / f"operating-{key}.npz"
+    if cache and (path, key) in _LOADED:
+        return _LOADED[path, key]
+    if cache and path.exists():
+        _LOADED[path, key] = OperatingMap.load(path)
+        return _LOADED[path, key]
+    jobs = [(variator, parameters, w, r, torques) for w in speeds for r in ratios]
+    began = time.perf_counter()
+    rows = (executor or Executor()).map(_operating_row, jobs)
+    shape = (len(speeds), len(ratios), len(torques))
+    feasible = np.array([[p is not None for p in row] for row in rows]).reshape(shape)
+    table = np.full((*shape, len(OPERATING_QUANTITIES)), np.nan)
+    for n, row in enumerate(rows):
+        i, j = divmod(n, len(ratios))
+        ok = [k for k, p in enumerate(row) if p is not None]
+        if not ok:
+            raise ValueError(f"no transmissible torque at {speeds[i]:g} rad/s and ratio {ratios[j]:g}: the design "
+                             "carries no load there")
+        for k in range(len(torques)):  # beyond the capacity: the largest transmissible torque's point
+            source = row[k] if row[k] is not None else row[min(ok, key=lambda q: abs(q - k))]
+            table[i, j, k] = source
+    setup = {"variator": variator.name, "design": design, "axes": axes, "key": key, "code": code,
+             "seconds": time.perf_counter() - began, "points": int(np.prod(shape)), "feasible": int(feasible.sum())}
+    values = {name: table[..., q] * ratios[None, :, None] ** _REFERRED.get(name, 0.0)
+              for q, name in enumerate(OPERATING_QUANTITIES)}
+    result = OperatingMap(variator.name, setup, speeds, ratios, torques, values, feasible)
+    if cache:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+        result.save(tmp)
+        os.replace(tmp, path)
+        _LOADED[path, key] = result
+    return result

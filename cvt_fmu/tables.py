@@ -24,7 +24,6 @@ import logging
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +31,7 @@ import numpy as np
 
 from . import container
 from .cache import cache_dir, source_hash
+from .executor import Executor
 
 # The EHL integrals (hertz, ehl, traction) and scipy's splines are imported where the tables are computed: a model
 # that only reads precomputed tables (an FMU's runtime) never imports them.
@@ -305,12 +305,7 @@ def _compute(variator, forces, grid, workers):
     tilts = _hertz_nodes(variator, grid)
     names = variator.contacts(tilts[0])
     jobs = [(variator, i, g, fn, grid) for i in range(len(names)) for g in tilts for fn in forces]
-    workers = workers or os.cpu_count() or 1
-    if workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-            results = list(pool.map(_node_job, jobs))
-    else:
-        results = list(map(_node_job, jobs))
+    results = Executor(workers=workers).map(_node_job, jobs)
     lo, hi = variator.tilt_range_rad
     geo_tilts = np.linspace(lo, hi, grid.geometry_nodes)
     geo = [variator.contacts(g) for g in geo_tilts]

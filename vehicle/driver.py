@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from cvt_fmu.cache import per_file_state
 from cvt_fmu.schema import Input, Interface, Output, Parameter
 
 from .component import Component
@@ -32,13 +33,17 @@ class Cycle:
     @classmethod
     def load(cls, path) -> Cycle:
         """Read a cycle CSV (time_s, speed_kmh; a header line may precede the rows); raises ValueError naming the
-        file and the first bad row."""
-        path = Path(path)
+        file and the first bad row. Read once per process while the file is unchanged."""
         try:
-            with open(path) as fh:
-                rows = [r for r in csv.reader(fh) if r and r[0][:1].isdigit()]
+            return _read_cycle(path)
         except OSError as err:
             raise ValueError(f"cycle {path}: {err.strerror}") from None
+
+    @classmethod
+    def _parse(cls, path) -> Cycle:
+        path = Path(path)
+        with open(path) as fh:
+            rows = [r for r in csv.reader(fh) if r and r[0][:1].isdigit()]
         times, speeds = [], []
         for k, r in enumerate(rows):
             try:
@@ -57,6 +62,9 @@ class Cycle:
     @property
     def duration_s(self) -> float:
         return self.times[-1]
+
+
+_read_cycle = per_file_state(Cycle._parse)
 
 
 class Driver(Component):

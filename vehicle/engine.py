@@ -11,12 +11,14 @@ from __future__ import annotations
 import bisect
 import csv
 import dataclasses
+import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from cvt_fmu.cache import per_file_state
 from cvt_fmu.schema import Input, Interface, Output, Parameter
 
 from .component import Component
@@ -70,32 +72,19 @@ class EngineMap:
         # plain lists for the scalar lookups of every step
         self._w, self._t, self._fuel = list(self.speeds), list(self.torques), self.fuel_rate.tolist()
         self._fl_w, self._fl_t = list(self.full_load_speeds), list(self.full_load_torques)
+        # the optimal operating lines are shared by every map of the same data (dataclasses.replace copies)
+        self._lines = _LINES.setdefault(hashlib.sha256(b"".join(np.ascontiguousarray(a, float).tobytes() for a in (
+            self.speeds, self.torques, self.fuel_rate, self.full_load_speeds, self.full_load_torques))).digest(), {})
 
     @classmethod
     def from_csv(cls, bsfc_csv, full_load_csv, **kwargs) -> EngineMap:
         """Read the long-format BSFC map (speed_rpm, torque_Nm, bsfc_g_per_kWh: a full speed x torque grid) and the
-        full-load curve (speed_rpm, torque_Nm); raises ValueError naming the file and the fault."""
-        def rows(path, width):
-            try:
-                with open(path) as fh:
-                    data = [tuple(map(float, r[:width])) for r in csv.reader(fh) if r and r[0][:1].isdigit()]
-            except (OSError, ValueError) as err:
-                raise ValueError(f"engine map {path}: {err}") from None
-            if not data or any(len(r) != width or not all(map(math.isfinite, r)) for r in data):
-                raise ValueError(f"engine map {path}: expected rows of {width} finite numbers")
-            return data
-
-        raw = rows(bsfc_csv, 3)
-        speeds = np.array(sorted({r[0] for r in raw})) * RPM
-        torques = np.array(sorted({r[1] for r in raw}))
-        bsfc = {(r[0] * RPM, r[1]): r[2] for r in raw}
-        if len(bsfc) != len(speeds) * len(torques) or len(speeds) < 2 or len(torques) < 2:
-            raise ValueError(f"{bsfc_csv}: the map is not a full speed x torque grid")
-        fuel = np.array([[bsfc[(w, t)] * t * w / 3.6e6 for t in torques] for w in speeds])
-        fl = np.array(rows(full_load_csv, 2))
-        if len(fl) < 2 or np.any(np.diff(fl[:, 0]) <= 0):
-            raise ValueError(f"{full_load_csv}: the full-load speeds must increase")
-        return cls(speeds, torques, fuel, fl[:, 0] * RPM, fl[:, 1], **kwargs)
+        full-load curve (speed_rpm, torque_Nm); raises ValueError naming the file and the fault. The files are read
+        once per process while they are unchanged."""
+        try:
+            return cls(*_read_map(bsfc_csv, full_load_csv), **kwargs)
+        except OSError as err:
+            raise ValueError(f"engine map: {err}") from None
 
     @classmethod
     def from_dir(cls, directory, displacement_L=1.9) -> EngineMap:
@@ -109,8 +98,8 @@ class EngineMap:
 
     def closed_throttle_torque(self, speed):
         """Motoring torque [N m] (< 0) of the source's correlation:
-        -(4.448/3.281) D 61.02/24 (9 x^2 + 14 x), x = speed / 6000 rpm, D in litres."""
-        x = max(speed, 0.0) / (6000.0 * RPM)
+        -(4.448/3.281) D 61.02/24 (9 x^2 + 14 x), x = speed / 6000 rpm, D in litres (a float or an array)."""
+        x = speed * (speed > 0.0) / (6000.0 * RPM)
         return -(4.448 / 3.281) * self.displacement_L * 61.02 / 24.0 * (9.0 * x * x + 14.0 * x)
 
     def fuel_rate_g_s(self, speed, torque):
@@ -128,6 +117,25 @@ class EngineMap:
             return float(hi)
         return max(0.0, float(lo + (hi - lo) * (t - ts[j]) / (ts[j + 1] - ts[j])))  # below the map: Willans line
 
+    def fuel_rate_and_slope(self, speed, torque):
+        """:meth:`fuel_rate_g_s` over arrays, and its slope in the torque [g/s/(N m)] (0 where the rate is clamped
+        at zero): the vectorised form, for the quasi-static mode; the scalar one serves the per-step engine
+        model, and the tests check that the two agree."""
+        ws, ts = self.speeds, self.torques
+        speed, torque = np.broadcast_arrays(np.asarray(speed, float), np.asarray(torque, float))
+        w = np.clip(speed, ws[0], ws[-1])
+        t = np.minimum(torque, np.interp(speed, self.full_load_speeds, self.full_load_torques))
+        i = np.clip(np.searchsorted(ws, w, side="right") - 1, 0, len(ws) - 2)
+        a = (w - ws[i]) / (ws[i + 1] - ws[i])
+        j = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(ts) - 2)
+        f = self.fuel_rate
+        lo = (1 - a) * f[i, j] + a * f[i + 1, j]
+        hi = (1 - a) * f[i, j + 1] + a * f[i + 1, j + 1]
+        slope = (hi - lo) / (ts[j + 1] - ts[j])
+        rate = np.where(t >= ts[-1], hi, lo + slope * (t - ts[j]))
+        slope = np.where((t >= ts[-1]) | (torque > t), 0.0, slope)  # full load: the torque goes no further
+        return np.maximum(rate, 0.0), np.where(rate > 0.0, slope, 0.0)
+
     def bsfc_g_per_kWh(self, speed, torque):
         """Brake-specific fuel consumption [g/kWh] (inf at zero power)."""
         p = speed * torque
@@ -137,18 +145,51 @@ class EngineMap:
         """(power [W], speed [rad/s]) of minimum fuel rate for each power, torque within full load.
 
         The speed is searched on a fine grid from ``speed_min`` to the map's top speed; the line is made
-        non-decreasing in speed.
+        non-decreasing in speed. Computed once per map and arguments.
         """
-        grid = np.linspace(speed_min, self.speeds[-1], 400)
-        wot = np.array([self.full_load_torque(w) for w in grid])
-        p_max = float(np.max(grid * wot))
-        powers = np.linspace(0.02 * p_max, 0.999 * p_max, n)
-        best = []
-        for p in powers:
-            ok = p / grid <= wot
-            rates = [self.fuel_rate_g_s(w, p / w) if k else math.inf for w, k in zip(grid, ok)]
-            best.append(grid[int(np.argmin(rates))])
-        return powers, np.maximum.accumulate(np.array(best))
+        key = (n, float(speed_min))
+        if key not in self._lines:
+            grid = np.linspace(speed_min, self.speeds[-1], 400)
+            wot = np.interp(grid, self.full_load_speeds, self.full_load_torques)
+            p_max = float(np.max(grid * wot))
+            powers = np.linspace(0.02 * p_max, 0.999 * p_max, n)
+            torque = powers[:, None] / grid[None, :]
+            rates = np.where(torque <= wot[None, :], self.fuel_rate_and_slope(grid[None, :], torque)[0], np.inf)
+            best = grid[np.argmin(rates, axis=1)]
+            self._lines[key] = (powers, np.maximum.accumulate(best))
+        powers, speeds = self._lines[key]
+        return powers.copy(), speeds.copy()
+
+
+_LINES: dict = {}  # optimal operating lines by map data, then by arguments
+
+
+def _parse_map(bsfc_csv, full_load_csv):
+    """The arrays of :class:`EngineMap` from its two files."""
+    def rows(path, width):
+        try:
+            with open(path) as fh:
+                data = [tuple(map(float, r[:width])) for r in csv.reader(fh) if r and r[0][:1].isdigit()]
+        except ValueError as err:
+            raise ValueError(f"engine map {path}: {err}") from None
+        if not data or any(len(r) != width or not all(map(math.isfinite, r)) for r in data):
+            raise ValueError(f"engine map {path}: expected rows of {width} finite numbers")
+        return data
+
+    raw = rows(bsfc_csv, 3)
+    speeds = np.array(sorted({r[0] for r in raw})) * RPM
+    torques = np.array(sorted({r[1] for r in raw}))
+    bsfc = {(r[0] * RPM, r[1]): r[2] for r in raw}
+    if len(bsfc) != len(speeds) * len(torques) or len(speeds) < 2 or len(torques) < 2:
+        raise ValueError(f"{bsfc_csv}: the map is not a full speed x torque grid")
+    fuel = np.array([[bsfc[(w, t)] * t * w / 3.6e6 for t in torques] for w in speeds])
+    fl = np.array(rows(full_load_csv, 2))
+    if len(fl) < 2 or np.any(np.diff(fl[:, 0]) <= 0):
+        raise ValueError(f"{full_load_csv}: the full-load speeds must increase")
+    return speeds, torques, fuel, fl[:, 0] * RPM, fl[:, 1]
+
+
+_read_map = per_file_state(_parse_map)
 
 
 class Engine(Component):

@@ -28,7 +28,8 @@ from .master import Component, System, simulate
 from .plots import plot_study
 from .scenario import CONTROLLER_DESIGN_KEYS, Scenario, bundled, load_scenario
 
-__all__ = ["build_system", "controller_design", "cvt_design", "cvt_model", "followable", "ratio_control_errors",
+__all__ = ["build_system", "component_parameters", "controller_design", "cvt_design", "cvt_model", "followable",
+           "ratio_control_errors",
            "run_study", "run_variant", "stop_time", "summarise", "tolerance_excess", "topology", "limit_warnings",
            "CO2_PER_FUEL", "VARIANTS"]
 
@@ -100,8 +101,10 @@ def controller_design(scenario):
         min_engine_speed_rpm=ctl["min_engine_speed_rpm"], max_engine_speed_rpm=ctl["max_engine_speed_rpm"], **targets)
 
 
-def _start_values(scenario, variant):
-    """Start values of every component of a variant (instance name -> dict)."""
+def component_parameters(scenario, variant, gains=True):
+    """Start values of every component of a variant (instance name -> dict): what its FMUs are given, and what the
+    quasi-static mode uses. ``gains=False`` leaves the controller's designed gains out (they take python-control
+    a tenth of a second)."""
     v = Chassis.interface.resolve(scenario.vehicle)
     driver = {key: v[key] for key in ("mass_kg", "wheel_inertia_kg_m2", "wheel_radius_m", "rolling_resistance",
                                       "air_density_kg_m3", "gravity_m_s2", "max_brake_force_N")}
@@ -122,7 +125,7 @@ def _start_values(scenario, variant):
         start["transmission"] = {"mode": 0, "ratio_min": lo, "ratio_max": hi, "initial_ratio": lo,
                                  **scenario.ideal_cvt}
     if variant != "stepped":
-        a, b, c, d = controller_design(scenario).discrete
+        a, b, c, d = controller_design(scenario).discrete if gains else (None,) * 4
         start["controller"] = {"controller_a": a, "controller_b": b, "controller_c": c, "controller_d": d,
                                "displacement_L": scenario.engine_map().displacement_L,
                                **{k: v for k, v in scenario.controller.items() if k not in CONTROLLER_DESIGN_KEYS}}
@@ -151,7 +154,7 @@ def _fmu(scenario, kind):
 def build_system(scenario, variant):
     """The System (FMUs, start values, connections) of one variant of the scenario (topology: vehicle/topology.toml)."""
     kinds, connections = topology(variant)
-    start = _start_values(scenario, variant)
+    start = component_parameters(scenario, variant)
     return System({name: Component(str(_fmu(scenario, kind)), start[name]) for name, kind in kinds.items()},
                   connections)
 

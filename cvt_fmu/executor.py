@@ -1,0 +1,121 @@
+"""The one way this project runs many independent jobs: a local process pool (default) or a dask.distributed
+cluster.
+
+Contact tables, efficiency maps, sweeps and controller tuning all submit their jobs here. A job is a picklable
+function of one picklable argument. ``Executor("local", workers=n)`` runs them in n processes (1: in this
+process, no pool); ``Executor("dask", scheduler=address)`` sends them to a dask.distributed scheduler, or to a
+``LocalCluster`` of ``workers`` processes when no address is given, so that the same study runs on a laptop or a
+cluster. Results do not depend on the executor: every job is deterministic and independent of where it runs.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+
+__all__ = ["Executor", "EXECUTORS", "Outcome"]
+
+EXECUTORS = ("local", "dask")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One finished job: its index in the submitted order, and its result or the error it raised (as text)."""
+
+    index: int
+    result: object = None
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+
+@dataclass(frozen=True)
+class Executor:
+    """Where jobs run: ``kind`` 'local' (a process pool of ``workers`` processes, default all CPUs) or 'dask'
+    (the scheduler at ``scheduler``, or a LocalCluster of ``workers`` processes)."""
+
+    kind: str = "local"
+    workers: int | None = None
+    scheduler: str | None = None
+
+    def __post_init__(self):
+        if self.kind not in EXECUTORS:
+            raise ValueError(f"executor = {self.kind!r} is not one of {', '.join(EXECUTORS)}")
+        if self.workers is not None and not (isinstance(self.workers, int) and 1 <= self.workers <= 4096):
+            raise ValueError(f"workers = {self.workers!r} is outside the allowed range [1, 4096]")
+        if self.scheduler is not None and self.kind != "dask":
+            raise ValueError("a scheduler address needs the dask executor (--executor dask)")
+
+    @property
+    def n_workers(self) -> int:
+        return self.workers or os.cpu_count() or 1
+
+    def map(self, fn: Callable, jobs: Iterable) -> list:
+        """The results of ``fn`` over ``jobs``, in order; the first error is raised."""
+        jobs = list(jobs)
+        results = [None] * len(jobs)
+        for outcome in self._run(fn, jobs, raise_errors=True):
+            results[outcome.index] = outcome.result
+        return results
+
+    def as_completed(self, fn: Callable, jobs: Iterable) -> Iterator[Outcome]:
+        """The outcomes of ``fn`` over ``jobs`` as they finish; a failing job is an Outcome with its error, and
+        the others go on."""
+        return self._run(fn, list(jobs), raise_errors=False)
+
+    def _run(self, fn, jobs, raise_errors):
+        if not jobs:
+            return
+        if self.kind == "dask":
+            yield from self._dask(fn, jobs, raise_errors)
+        elif self.n_workers == 1 or len(jobs) == 1:
+            for k, job in enumerate(jobs):
+                yield _call(fn, job, k, raise_errors)
+        else:
+            with ProcessPoolExecutor(max_workers=min(self.n_workers, len(jobs))) as pool:
+                futures = {pool.submit(fn, job): k for k, job in enumerate(jobs)}
+                for future in as_completed(futures):
+                    yield _outcome(future.exception(), future, futures[future], raise_errors)
+
+    def _dask(self, fn, jobs, raise_errors):
+        try:
+            from dask.distributed import Client, LocalCluster
+            from dask.distributed import as_completed as dask_completed
+        except ImportError:
+            raise RuntimeError("the dask executor needs dask.distributed: pip install 'cvt-fmu[dask]'") from None
+        cluster = None
+        if self.scheduler is None:
+            cluster = LocalCluster(n_workers=min(self.n_workers, len(jobs)), threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+        client = Client(cluster if cluster is not None else self.scheduler)
+        try:
+            futures = client.map(fn, jobs, pure=False)
+            index = {f.key: k for k, f in enumerate(futures)}
+            for future in dask_completed(futures):
+                yield _outcome(future.exception() if future.status == "error" else None, future, index[future.key],
+                               raise_errors)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def _call(fn, job, index, raise_errors):
+    try:
+        return Outcome(index, fn(job))
+    except Exception as err:  # noqa: BLE001 - recorded with the job (or raised when asked)
+        if raise_errors:
+            raise
+        return Outcome(index, error=f"{type(err).__name__}: {err}")
+
+
+def _outcome(error, future, index, raise_errors):
+    if error is None:
+        return Outcome(index, future.result())
+    if raise_errors:
+        raise error
+    return Outcome(index, error=f"{type(error).__name__}: {error}")

@@ -1,0 +1,461 @@
+"""Quasi-static (backward) drive-cycle model of a scenario: the fast path to a cycle's fuel.
+
+The trace gives the wheels' speed; the same road load, inertias and final drive as the chassis model give the
+power the wheels need; the transmission is at its steady operating point at the ratio the strategy asks for, and
+the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``substeps`` parts of it):
+
+* wheels: E = m_eff (v1^2 - v0^2) / 2 + F_roll s + F_grade s + rho Cd A dt (v0 + v1)(v0^2 + v1^2) / 8, the exact
+  integrals over a linear speed (vehicle/chassis.py); the final drive's efficiency on the power's way;
+* CVT: the output disc's inertia added to the torque at the output, then the operating map of the design under
+  its own clamping law (:class:`cvt_fmu.maps.OperatingMap`, the steady solver) gives the input torque, the actual
+  ratio and the losses at the ideal ratio of the strategy: the controller's (vehicle/controller.py) optimal
+  operating line of the engine's power, in the speed band, behind the same first-order target filter, the ratio
+  within the command range (the PI holds the target: the engine runs at it unless the ratio saturates). Demands
+  beyond the traction capacity are counted and run at the capacity;
+* ideal CVT: the same strategy, lossless; six-speed: the shift schedule of vehicle/transmission.py on the engine
+  speed and the throttle, at least ``min_gear_time_s`` in a gear (the 0.4 s ratio ramp of a shift is left out);
+* launch clutch: locked above its full engagement speed; below it, it slips where its capacity (the engine speed's
+  engagement of vehicle/clutch.py) cannot carry the torque, the engine at the speed where it can; open (the engine
+  idling, the brakes doing the work) when the disc turns below the engagement start and the torque is negative;
+* engine: brake torque = the transmission's input torque + the inertia torques of the engine, flywheel, clutch disc
+  and CVT input, linearised in the fuel (fuel = fuel(T0) + dfuel/dT J alpha, with alpha the forward difference of
+  the interval speeds); closed throttle limits the engine braking (the brakes take the rest), fuel cut-off above
+  ``fuel_cut_speed_rpm`` at closed throttle, idle at rest. A demand beyond full load is counted and fuelled at the
+  full-load BSFC (a co-simulated car falls behind there and makes the work up later).
+
+:func:`interval_points` is the per-interval model at any ratio schedule; :func:`quasi_static` runs the strategy's
+schedule and :mod:`vehicle.optimal` searches the best one with the same function. Left out: the roller inertias
+(their kinetic energy is a fraction of a per cent of the input disc's), the torsional dampers' losses (dynamic
+only), the driver's trace-following errors.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cvt_fmu.maps import OPERATING_QUANTITIES, OperatingMap, operating_map
+
+from .chassis import Chassis
+from .clutch import Clutch
+from .controller import RatioController
+from .engine import RPM, Engine, EngineMap
+from .scenario import Scenario, load_scenario
+from .transmission import Transmission
+
+__all__ = ["quasi_static", "QuasiStaticResult", "cvt_operating_map", "Trace", "trace", "interval_points",
+           "strategy_ratio", "evaluate_schedule", "MAP_SPEEDS_RPM"]
+
+MAP_SPEEDS_RPM = (400.0, 800.0, 1200.0, 1600.0, 2000.0, 2500.0, 3000.0, 3600.0, 4500.0, 6000.0)
+MAP_RATIOS, MAP_TORQUES = 13, 26  # nodes over the ratio range and over the torque range
+
+
+@dataclass
+class Trace:
+    """The scenario's cycle as intervals, with everything that does not depend on the transmission's ratio."""
+
+    scenario: Scenario
+    variant: str
+    dt: np.ndarray            # [s] per interval
+    time: np.ndarray          # [s] interval starts
+    v0: np.ndarray            # [m/s] speeds at the interval ends
+    v1: np.ndarray
+    params: dict              # resolved parameters of the components (component -> name -> value)
+    engine_map: EngineMap
+    wheel_energy: dict        # [J] per interval: kinetic, aero, rolling, grade
+    output_speed: np.ndarray  # [rad/s] final-drive input (transmission output) mean speed per interval
+    output_torque: np.ndarray  # [N m] at the transmission output (its output disc's inertia included)
+    fd_loss: np.ndarray       # [J] final-drive loss per interval, with the drivetrain carrying the wheel power
+    moving: np.ndarray        # bool: the car moves in the interval
+    opmap: OperatingMap | None = None  # the CVT's operating map (the traction CVT only)
+
+    @property
+    def wheel_power(self) -> np.ndarray:
+        return sum(self.wheel_energy.values()) / self.dt
+
+
+def trace(scenario: Scenario, variant: str = "cvt", substeps: int = 1, opmap: OperatingMap | None = None,
+          executor=None) -> Trace:
+    """The ratio-independent part of the backward model: the intervals of the cycle, the power the wheels and the
+    final drive need, and for the traction CVT its operating map (``opmap``, default :func:`cvt_operating_map`)."""
+    from .study import component_parameters  # the same start values as the co-simulation's FMUs
+
+    if not (isinstance(substeps, int) and 1 <= substeps <= 100):
+        raise ValueError(f"substeps = {substeps!r} is outside the allowed range [1, 100]")
+    start = component_parameters(scenario, variant, gains=False)
+    controller = {k: v for k, v in start.get("controller", {}).items() if not k.startswith("controller_")}
+    params = {"chassis": Chassis.interface.resolve(start["chassis"]), "engine": Engine.interface.resolve(start["engine"]),
+              "clutch": Clutch.interface.resolve(start["clutch"]),
+              "controller": RatioController.interface.resolve(controller) if variant != "stepped" else {}}
+    if variant != "cvt":
+        params["transmission"] = Transmission.interface.resolve(start["transmission"])
+    cycle = scenario.load_cycle()
+    from .study import stop_time
+
+    t_end = stop_time(scenario)
+    nodes = np.array(cycle.times, float)
+    nodes = nodes[nodes < t_end]
+    nodes = np.append(nodes, t_end)
+    fine = np.append((nodes[:-1, None] + np.diff(nodes)[:, None] * np.arange(substeps) / substeps).ravel(), nodes[-1])
+    speeds = np.interp(fine, cycle.times, cycle.speeds_m_s)
+    v0, v1, dt = speeds[:-1], speeds[1:], np.diff(fine)
+    c = params["chassis"]
+    m_eff = c["mass_kg"] + c["wheel_inertia_kg_m2"] / c["wheel_radius_m"] ** 2
+    dist = 0.5 * (v0 + v1) * dt
+    g = c["gravity_m_s2"]
+    energy = {"kinetic": 0.5 * m_eff * (v1**2 - v0**2),
+              "aero": 0.5 * c["air_density_kg_m3"] * c["drag_coefficient"] * c["frontal_area_m2"] * dt
+              * (v0 + v1) * (v0**2 + v1**2) / 4.0,
+              "rolling": c["rolling_resistance"] * c["mass_kg"] * g * math.cos(c["grade_rad"]) * dist,
+              "grade": c["mass_kg"] * g * math.sin(c["grade_rad"]) * dist}
+    p_wheel = sum(energy.values()) / dt
+    eta, i_fd, r_w = c["final_drive_efficiency"], c["final_drive_ratio"], c["wheel_radius_m"]
+    p_fd = np.where(p_wheel >= 0.0, p_wheel / eta, p_wheel * eta)
+    w_out = 0.5 * (v0 + v1) / r_w * i_fd
+    moving = w_out > 1e-6
+    t_out = np.divide(p_fd, w_out, out=np.zeros_like(p_fd), where=moving)
+    if variant == "cvt":  # the CVT's output disc turns with the final drive
+        from .study import cvt_design
+
+        variator, dynamic, _ = cvt_design(scenario)
+        params["cvt_inertias"] = dynamic.inertias_kg_m2(variator)
+        tilts = np.linspace(*variator.tilt_range_rad, 400)
+        params["tilt_rate"] = {"tilts": tilts, "ratios": np.array([variator.ideal_ratio(x) for x in tilts]),
+                               "rate_rad_s": dynamic.actuator_rate_limit_rad_s}
+        t_out = t_out + params["cvt_inertias"]["output"] * (v1 - v0) / r_w * i_fd / dt
+        opmap = opmap or cvt_operating_map(scenario, executor)
+    return Trace(scenario, variant, dt, fine[:-1], v0, v1, params, scenario.engine_map(), energy, w_out, t_out,
+                 np.abs(p_fd - p_wheel) * dt, moving, opmap if variant == "cvt" else None)
+
+
+def cvt_operating_map(scenario: Scenario, executor=None) -> OperatingMap:
+    """The operating map of the scenario's CVT under its clamping law (cached per design; computed with the steady
+    solver on ``executor``, default a local process pool): speeds :data:`MAP_SPEEDS_RPM`, the ratio range in
+    :data:`MAP_RATIOS` nodes, input torques from 1.3 times the closed-throttle torque at the top of the engine
+    speed band to 1.3 times the engine's largest full-load torque in :data:`MAP_TORQUES` nodes."""
+    from .study import cvt_design
+
+    variator, parameters, _ = cvt_design(scenario)
+    engine = scenario.engine_map()
+    band = RatioController.interface.resolve({k: v for k, v in scenario.controller.items()
+                                              if k in ("min_engine_speed_rpm", "max_engine_speed_rpm")})
+    t_lo = 1.3 * engine.closed_throttle_torque(band["max_engine_speed_rpm"] * RPM)
+    t_hi = 1.3 * float(np.max(engine.full_load_torques))
+    return operating_map(variator, parameters, np.array(MAP_SPEEDS_RPM) * RPM,
+                         np.linspace(*variator.ratio_range, MAP_RATIOS), np.linspace(t_lo, t_hi, MAP_TORQUES),
+                         executor=executor)
+
+
+# ---------------------------------------------------------------------------------------- per-interval model
+def _clutch_speed(p, torque):
+    """Engine speed [rad/s] at which the launch clutch's capacity equals ``torque`` (inverse smoothstep)."""
+    e = np.clip(torque / p["max_torque_Nm"], 0.0, 1.0)
+    q = 0.5 - np.sin(np.arcsin(1.0 - 2.0 * e) / 3.0)
+    return (p["engage_start_rpm"] + q * (p["engage_full_rpm"] - p["engage_start_rpm"])) * RPM
+
+
+def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | None = None, full: bool = True) -> dict:
+    """The drivetrain of every interval at the ideal ``ratio`` (shape (intervals,) or (intervals, candidates);
+    the stepped car's gear ratio as output over input speed): engine speed and torque without the inertia
+    torques, the fuel rate there and its slope in the torque, the transmission's point and the wheel power the
+    drivetrain carries (the demand, or with the engine at closed throttle or the clutch open, what reaches the
+    wheels; the brakes take the rest). Arrays of ``ratio``'s shape. The traction CVT's input speed follows from
+    its actual ratio, found by iterating from ``actual_ratio`` (default: the ideal one; one step when given).
+    ``full=False`` leaves out the CVT's losses and what the drivetrain carries where the engine limits it (the
+    engine's point is complete): the strategy's and the optimiser's fast path."""
+    ratio = np.asarray(ratio, float)
+    shape = ratio.shape
+    col = (lambda a: a[:, None]) if ratio.ndim == 2 else (lambda a: a)
+    w_out, t_out = np.broadcast_to(col(tr.output_speed), shape), np.broadcast_to(col(tr.output_torque), shape)
+    moving = np.broadcast_to(col(tr.moving), shape)
+    demand = np.broadcast_to(col(tr.wheel_power), shape)
+    op = {}
+    if tr.variant == "cvt":
+        quantities = OPERATING_QUANTITIES if full else ("actual_ratio",)
+        if actual_ratio is None:
+            actual_ratio = tr.opmap.at_output_torque(np.where(moving, w_out / ratio, 0.0), ratio, t_out,
+                                                     ("actual_ratio",))["actual_ratio"]
+        op = tr.opmap.at_output_torque(np.where(moving, w_out / actual_ratio.reshape(shape), 0.0), ratio, t_out,
+                                       quantities)
+        op = {k: v.reshape(shape) for k, v in op.items()}
+        t_in, actual = op["input_torque_Nm"], op["actual_ratio"]
+    else:
+        t_in, actual = _gear_input_torque(tr, t_out, ratio), ratio
+    w_in = np.where(moving, w_out / actual, 0.0)
+    t_in = np.where(moving, t_in, 0.0)
+    # launch clutch and engine
+    cl, en, m = tr.params["clutch"], tr.params["engine"], tr.engine_map
+    w_idle, w_full, w_start = en["idle_speed_rpm"] * RPM, cl["engage_full_rpm"] * RPM, cl["engage_start_rpm"] * RPM
+    slipping = (w_in < w_full) & (t_in > 0.0)
+    w_e = np.where(slipping, np.maximum(w_in, _clutch_speed(cl, t_in)), w_in)
+    open_ = moving & (t_in <= 0.0) & (w_in < w_start)  # the disc too slow to drag the engine: the clutch is open
+    w_e = np.where(open_ | ~moving, w_idle, np.maximum(w_e, w_idle * (t_in > 0.0)))
+    t_ct = m.closed_throttle_torque(w_e)
+    braking = moving & ~open_ & (t_in < t_ct)  # the engine cannot absorb that much: closed throttle
+    limited = braking | open_
+    t_c = np.where(open_ | ~moving, 0.0, np.maximum(t_in, t_ct))
+    # what the drivetrain carries where the engine limits it: the transmission forward from the clutch's torque
+    carried_out = t_out
+    if full and np.any(limited):
+        if tr.variant == "cvt":
+            back = tr.opmap.at_input_torque(w_in, ratio, t_c)
+            back = {k: v.reshape(shape) for k, v in back.items()}
+            op = {k: np.where(limited, back[k], v) for k, v in op.items()}
+            carried_out = np.where(limited, op["output_torque_Nm"], t_out)
+        else:
+            carried_out = np.where(limited, _gear_output_torque(tr, t_c, ratio), t_out)
+    eta = tr.params["chassis"]["final_drive_efficiency"]
+    carried = np.where(limited, carried_out * w_out / eta, demand)
+    p_in, p_out = t_c * w_in, carried_out * w_out
+    t_e = t_c
+    fuel, slope = m.fuel_rate_and_slope(w_e, t_e)
+    # beyond full load (the car of a co-simulation falls behind and makes the work up later): the full-load BSFC
+    t_wot = np.interp(w_e, m.full_load_speeds, m.full_load_torques)
+    over = t_e > t_wot
+    slope = np.where(over, fuel / np.maximum(t_wot, 1e-9), slope)
+    fuel = np.where(over, fuel * t_e / np.maximum(t_wot, 1e-9), fuel)
+    cut = ((t_e <= t_ct) & (w_e > en["fuel_cut_speed_rpm"] * RPM)) | (w_e > en["max_speed_rpm"] * RPM)
+    fuel = np.where(cut, 0.0, fuel)
+    slope = np.where(cut | braking, 0.0, slope)
+    losses = (op["loss_slip_W"] + op["loss_spin_W"] + op["loss_bearing_W"]) if op and full else np.abs(p_in - p_out)
+    return {"ratio": ratio, "input_speed": w_in, "input_torque": t_c, "output_torque": carried_out,
+            "engine_speed": w_e, "engine_torque": t_e, "fuel_rate": fuel, "fuel_slope": slope, "braking": braking,
+            "clutch_open": open_, "fuel_cut": cut, "cvt": op, "transmission_loss": np.where(moving, losses, 0.0),
+            "carried_wheel_power": carried, "moving": moving,
+            "full_load": over,
+            "traction_limited": op.get("limited", np.zeros(shape, bool)) & moving & ~limited}
+
+
+def _gear_input_torque(tr, t_out, ratio):
+    """Input torque of the ideal CVT (lossless) or of a gear (its efficiency on the power's way)."""
+    if tr.variant == "ideal_cvt":
+        return t_out * ratio
+    eta = tr.params["transmission"]["gear_efficiency"]
+    return np.where(t_out >= 0.0, t_out * ratio / eta, t_out * ratio * eta)
+
+
+def _gear_output_torque(tr, t_in, ratio):
+    if tr.variant == "ideal_cvt":
+        return t_in / ratio
+    eta = tr.params["transmission"]["gear_efficiency"]
+    return np.where(t_in >= 0.0, t_in / ratio * eta, t_in / ratio / eta)
+
+
+def inertia_torque(tr: Trace, engine_speed: np.ndarray, input_speed: np.ndarray) -> np.ndarray:
+    """Inertia torque [N m] at the engine over each interval: the engine and flywheel at the engine speed, the
+    clutch disc and the transmission's input at the input speed (forward differences of the interval speeds)."""
+    cl = tr.params["clutch"]
+    j_in = cl["disc_inertia_kg_m2"] + _input_inertia(tr)
+    fwd = lambda w: np.diff(w, axis=0, append=w[-1:]) / (tr.dt if w.ndim == 1 else tr.dt[:, None])  # noqa: E731
+    return cl["engine_inertia_kg_m2"] * fwd(engine_speed) + j_in * fwd(input_speed)
+
+
+def _inertia_power(tr, w_e, w_in, braking, mid):
+    """Power [W] of the inertia torques at the mid-interval speeds (the engine's share where it is not at closed
+    throttle: there the brakes absorb the difference)."""
+    cl = tr.params["clutch"]
+    fwd = lambda w: np.diff(w, append=w[-1:]) / tr.dt  # noqa: E731
+    return np.where(braking, 0.0, cl["engine_inertia_kg_m2"] * fwd(w_e) * mid(w_e)
+                    + (cl["disc_inertia_kg_m2"] + _input_inertia(tr)) * fwd(w_in) * mid(w_in))
+
+
+def _input_inertia(tr: Trace) -> float:
+    if tr.variant == "cvt":
+        return tr.params["cvt_inertias"]["input"]
+    return tr.params["transmission"]["input_inertia_kg_m2"]
+
+
+# ------------------------------------------------------------------------------------------- the strategy
+def strategy_ratio(tr: Trace, iterations: int = 3) -> np.ndarray:
+    """The ideal ratio of every interval under the controller's strategy: the optimal operating line's speed for
+    the engine's power, in the speed band, behind the target filter and the ratio loop's own lag (first order,
+    1 / the design crossover), the ratio within the command range and, for the traction CVT, changing no faster
+    than the tilt actuator's rate limit allows. The stepped car: its shift schedule."""
+    if tr.variant == "stepped":
+        return _shift_schedule(tr)
+    ctl = tr.params["controller"]
+    controller = RatioController(tr.engine_map, **ctl)
+    controller.start({"accelerator_pedal": 0.0, "engine_speed_rad_s": 0.0, "output_speed_rad_s": 0.0})
+    lo, hi = ctl["ratio_min"], ctl["ratio_max"]
+    crossover = tr.scenario.controller.get("crossover_rad_s", 2.0)
+    power = np.maximum(tr.output_torque * tr.output_speed, 0.0) / 0.9
+    ratio, speed_efficiency, actual = np.full_like(tr.dt, lo), 1.0, None
+    for _ in range(iterations):
+        w_opt = np.interp(power, controller.powers, controller.opt_speeds)
+        target = _lags(w_opt, tr.dt, (ctl["target_filter_time_s"], 1.0 / crossover), controller.w_min)
+        ratio = np.clip(tr.output_speed / (target * speed_efficiency), lo, hi)
+        if tr.variant == "cvt":
+            ratio = _rate_limited(ratio, tr.dt, tr.params["tilt_rate"])
+            actual = ratio * speed_efficiency
+        pts = interval_points(tr, ratio, actual, full=False)
+        power = np.maximum(pts["engine_torque"] * pts["engine_speed"], 0.0)
+        if tr.variant == "cvt":
+            speed_efficiency = pts["cvt"]["actual_ratio"] / ratio
+    return ratio
+
+
+def _lags(x, dt, taus, start):
+    """Two first-order lags in series, of time constants ``taus`` [s], over the intervals (exact for an input held
+    per interval), both starting at ``start``."""
+    a1, a2 = ((1.0 - np.exp(-dt / tau)).tolist() if tau > 0.0 else [1.0] * len(dt) for tau in taus)
+    out, y1, y2 = np.empty(len(x)), start, start
+    for k, (v, p, q) in enumerate(zip(np.asarray(x, float).tolist(), a1, a2)):
+        y1 += p * (v - y1)
+        y2 += q * (y1 - y2)
+        out[k] = y2
+    return out
+
+
+def _rate_limited(ratio, dt, table):
+    """The ratio schedule with its tilt changing by at most the actuator's rate limit times the interval."""
+    tilt = np.interp(ratio, table["ratios"], table["tilts"])
+    steps = table["rate_rad_s"] * dt
+    if np.all(np.abs(np.diff(tilt)) <= steps[1:]):
+        return ratio  # the limit does not bind
+    out, y = np.empty(len(tilt)), tilt[0]
+    for k, (x, d) in enumerate(zip(tilt.tolist(), steps.tolist())):
+        y = min(max(x, y - d), y + d)
+        out[k] = y
+    return np.interp(out, table["tilts"], table["ratios"])
+
+
+def _shift_schedule(tr: Trace) -> np.ndarray:
+    """Gear of every interval by the six-speed's schedule (upshift above up0 + up1 throttle, downshift below
+    down0 + down1 throttle, ``min_gear_time_s`` in a gear), as its ratio output over input speed."""
+    p = tr.params["transmission"]
+    gears = [p[f"gear_{k}"] for k in range(1, 7)]
+    up0, up1 = p["upshift_rpm"] * RPM, p["upshift_rpm_per_pedal"] * RPM
+    down0, down1 = p["downshift_rpm"] * RPM, p["downshift_rpm_per_pedal"] * RPM
+    # the throttle and the engine speed of every interval in every gear
+    table = interval_points(tr, np.repeat(1.0 / np.array(gears)[None, :], len(tr.dt), axis=0))
+    m = tr.engine_map
+    w = table["engine_speed"]
+    t_wot = np.interp(w, m.full_load_speeds, m.full_load_torques)
+    t_ct = m.closed_throttle_torque(w)
+    throttle = np.clip((table["engine_torque"] - t_ct) / np.maximum(t_wot - t_ct, 1e-9), 0.0, 1.0)
+    throttle = np.where(table["fuel_cut"], 0.0, throttle).tolist()
+    speed = table["input_speed"].tolist()
+    gear, since, out = 0, 1e9, np.empty(len(tr.dt))
+    for k, dt in enumerate(tr.dt.tolist()):
+        since += dt
+        if since >= p["min_gear_time_s"]:
+            pedal, ws = throttle[k][gear], speed[k][gear]
+            if gear < 5 and ws > up0 + up1 * pedal:
+                gear, since = gear + 1, 0.0
+            elif gear > 0 and ws < down0 + down1 * pedal:
+                gear, since = gear - 1, 0.0
+        out[k] = 1.0 / gears[gear]
+    return out
+
+
+# --------------------------------------------------------------------------------------------- the result
+@dataclass
+class QuasiStaticResult:
+    """A quasi-static run: ``summary`` in the co-simulation's summary schema (vehicle/study.py) plus its
+    ``quasi_static`` section, and the interval ``series`` (arrays by name)."""
+
+    summary: dict
+    series: dict = field(repr=False)
+
+    @property
+    def fuel_L_per_100km(self) -> float:
+        return self.summary["fuel_L_per_100km"]
+
+    @property
+    def energy_kJ(self) -> dict:
+        """The energy breakdown [kJ], the co-simulation's items."""
+        return self.summary["energy_kJ"]
+
+
+def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
+    """Fuel, energies and the summary of the trace driven at a ratio schedule (one ideal ratio per interval)."""
+    from .study import CO2_PER_FUEL, DRIVING_POWER_W
+
+    pts = interval_points(tr, ratio)
+    dt = tr.dt
+    w_e, w_in = pts["engine_speed"], pts["input_speed"]
+    inertia = inertia_torque(tr, w_e, w_in)
+    fuel_rate = np.maximum(pts["fuel_rate"] + pts["fuel_slope"] * inertia, 0.0)
+    t_e = pts["engine_torque"] + np.where(pts["braking"], 0.0, inertia)
+    # the inertia torques' work at the mid-interval speeds: exactly the change of the kinetic energy
+    mid = lambda w: 0.5 * (w + np.append(w[1:], w[-1]))  # noqa: E731
+    en = tr.params["engine"]
+    fuel_g = float(np.sum(fuel_rate * dt))
+    work = float(np.sum((pts["engine_torque"] * w_e + _inertia_power(tr, w_e, w_in, pts["braking"], mid)) * dt))
+    wheel_power = tr.wheel_power
+    carried = pts["carried_wheel_power"]
+    released = np.where(pts["braking"], _inertia_power(tr, w_e, w_in, ~pts["braking"], mid), 0.0)
+    brakes = np.where(tr.moving, np.maximum(carried - wheel_power - released, 0.0), 0.0) * dt
+    slip = pts["input_torque"] * np.maximum(w_e - w_in, 0.0) * dt * (pts["input_torque"] > 0)
+    eta = tr.params["chassis"]["final_drive_efficiency"]
+    p_fd = pts["output_torque"] * tr.output_speed
+    fd = np.abs(np.where(p_fd >= 0.0, p_fd * (1.0 - eta), carried * (1.0 - eta))) * dt
+    op = pts["cvt"]
+    cvt = {name: float(np.sum(np.where(tr.moving, op[f"loss_{name}_W"], 0.0) * dt)) for name in ("slip", "spin", "bearing")} \
+        if op else {}
+    energy = {"fuel": fuel_g * 1e-3 * en["fuel_lhv_J_per_kg"], "engine_work": work}
+    energy["engine_losses"] = energy["fuel"] - work
+    energy.update({"clutch_slip": float(np.sum(slip)), "clutch_damper": 0.0})
+    if tr.variant == "cvt":
+        energy.update({"cvt_slip": cvt["slip"], "cvt_spin": cvt["spin"], "cvt_bearing": cvt["bearing"]})
+    else:
+        energy["gear_losses"] = float(np.sum(np.where(tr.moving, pts["transmission_loss"], 0.0) * dt))
+    energy.update({"transmission_shaft_damping": 0.0, "final_drive": float(np.sum(fd)),
+                   "aerodynamic_drag": float(np.sum(tr.wheel_energy["aero"])),
+                   "rolling_resistance": float(np.sum(tr.wheel_energy["rolling"])),
+                   "grade": float(np.sum(tr.wheel_energy["grade"])), "brakes": float(np.sum(brakes))})
+    kinetic = float(np.sum(tr.wheel_energy["kinetic"]))
+    j = tr.params["clutch"]
+    energy["kinetic_and_elastic_change"] = kinetic + 0.5 * (j["engine_inertia_kg_m2"] * (w_e[-1] ** 2 - w_e[0] ** 2)
+                                                            + (j["disc_inertia_kg_m2"] + _input_inertia(tr))
+                                                            * (w_in[-1] ** 2 - w_in[0] ** 2))
+    downstream = sum(v for k, v in energy.items() if k not in ("fuel", "engine_losses", "engine_work"))
+    distance_km = float(np.sum(0.5 * (tr.v0 + tr.v1) * dt)) / 1e3
+    density = en["fuel_density_kg_per_L"]
+    per_km = fuel_g / distance_km if distance_km > 1e-3 else math.nan
+    limited = pts["traction_limited"]
+    full = pts["full_load"] & tr.moving
+    summary = {
+        "scenario": tr.scenario.name, "variant": tr.variant, "cycle": tr.scenario.cycle, "distance_km": distance_km,
+        "fuel_g": fuel_g, "fuel_L_per_100km": per_km / 1e3 / density * 100.0, "fuel_g_per_km": per_km,
+        "co2_g_per_km": CO2_PER_FUEL * per_km, "energy_kJ": {k: v / 1e3 for k, v in energy.items()},
+        "energy_balance": {"fuel_minus_work_and_losses_J": 0.0, "work_minus_downstream_J": work - downstream,
+                           "work_minus_downstream_relative": (work - downstream) / work if work else 0.0,
+                           "coupling_defect_J": {}},
+        "speed_error_kmh": {"rms": 0.0, "max": 0.0, "max_where_followable": 0.0},
+        "tractive_energy_positive_kJ": float(np.sum(np.maximum(wheel_power, 0.0) * dt)) / 1e3,
+        "quasi_static": {"intervals": len(dt), "traction_limited": {"count": int(limited.sum()),
+                                                                   "time_s": float(np.sum(dt[limited]))},
+                         "engine_full_load": {"count": int(full.sum()), "time_s": float(np.sum(dt[full]))}},
+    }
+    if tr.variant == "cvt":
+        p_in = pts["input_torque"] * w_in
+        p_out = pts["output_torque"] * tr.output_speed
+        absorbed = np.sum((np.maximum(p_in, 0.0) + np.maximum(-p_out, 0.0)) * dt)
+        losses = sum(cvt.values())
+        summary["cvt_mean_efficiency"] = float(1.0 - losses / absorbed) if absorbed > 0 else math.nan
+        driving = np.abs(p_in) > DRIVING_POWER_W
+        sf = op["traction_safety_factor"][driving]
+        summary["cvt_min_traction_safety_factor"] = float(np.min(sf)) if sf.size else math.nan
+        summary["quasi_static"]["map"] = tr.opmap.setup
+    series = {"time_s": tr.time, "speed_kmh": 1.8 * (tr.v0 + tr.v1), "ratio": np.asarray(ratio, float),
+              "engine_speed_rpm": w_e / RPM, "engine_torque_Nm": t_e, "fuel_rate_g_per_s": fuel_rate,
+              "input_torque_Nm": pts["input_torque"], "brake_power_W": brakes / dt}
+    return QuasiStaticResult(summary, series)
+
+
+def quasi_static(scenario: Scenario | str, variant: str = "cvt", *, opmap: OperatingMap | None = None,
+                 substeps: int = 1, executor=None) -> QuasiStaticResult:
+    """The quasi-static run of a scenario (a Scenario, a file or a bundled name) and variant ('cvt', 'ideal_cvt',
+    'stepped'): the strategy's ratio schedule driven backward over the cycle. ``opmap``: the CVT's operating map
+    (default :func:`cvt_operating_map`, cached per design)."""
+    from .study import VARIANTS
+
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    if variant not in VARIANTS:
+        raise ValueError(f"variant = {variant!r} is not one of {', '.join(VARIANTS)}")
+    tr = trace(scenario, variant, substeps, opmap, executor)
+    return evaluate_schedule(tr, strategy_ratio(tr))
