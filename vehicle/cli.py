@@ -72,7 +72,7 @@ def _cmd_cycle(args):
             runs.append((scenario, out if len(args.scenario) == 1 else out / stem))
     rows = []
     for scenario, folder in runs:
-        summary = run_study(scenario, folder, baselines=not args.no_baselines, progress=not args.quiet)
+        summary = run_study(scenario, folder, baselines=not args.no_baselines, progress=not args.quiet, mode=args.mode)
         for variant, s in summary["variants"].items():
             rows.append({"scenario": scenario.name, "cycle": scenario.cycle, "variant": variant,
                          "fuel_L_per_100km": round(s["fuel_L_per_100km"], 4),
@@ -167,6 +167,8 @@ def build_parser():
     p.add_argument("--all-cycles", action="store_true", help="run each scenario on every bundled cycle")
     p.add_argument("--no-baselines", action="store_true", help="only the traction CVT")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--mode", choices=("cosim", "quasi-static"), default="cosim",
+                   help="co-simulation of the FMUs (default) or the quasi-static backward model (milliseconds)")
     p.set_defaults(func=_cmd_cycle)
 
     p = sub.add_parser("design-controller", help="design the ratio controller (python-control) and print margins")

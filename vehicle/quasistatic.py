@@ -10,7 +10,8 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
   its own clamping law (:class:`cvt_fmu.maps.OperatingMap`, the steady solver) gives the input torque, the actual
   ratio and the losses at the ideal ratio of the strategy: the controller's (vehicle/controller.py) optimal
   operating line of the engine's power, in the speed band, behind the same first-order target filter, the ratio
-  within the command range (the PI holds the target: the engine runs at it unless the ratio saturates). Demands
+  within the command range and the tilt's rate limit (the controller's feed-forward holds the target: the engine
+  runs at it unless the ratio saturates; a co-simulation's engine follows its target within 0.05 s). Demands
   beyond the traction capacity are counted and run at the capacity;
 * ideal CVT: the same strategy, lossless; six-speed: the shift schedule of vehicle/transmission.py on the engine
   speed and the throttle, at least ``min_gear_time_s`` in a gear (the 0.4 s ratio ramp of a shift is left out);
@@ -270,21 +271,21 @@ def _input_inertia(tr: Trace) -> float:
 # ------------------------------------------------------------------------------------------- the strategy
 def strategy_ratio(tr: Trace, iterations: int = 3) -> np.ndarray:
     """The ideal ratio of every interval under the controller's strategy: the optimal operating line's speed for
-    the engine's power, in the speed band, behind the target filter and the ratio loop's own lag (first order,
-    1 / the design crossover), the ratio within the command range and, for the traction CVT, changing no faster
-    than the tilt actuator's rate limit allows. The stepped car: its shift schedule."""
+    the engine's power, in the speed band, behind the target filter (the engine follows the target at once: the
+    controller's feed-forward ratio sets it, its PI only trims the creep), the ratio within the command range and,
+    for the traction CVT, changing no faster than the tilt actuator's rate limit allows. The stepped car: its shift
+    schedule."""
     if tr.variant == "stepped":
         return _shift_schedule(tr)
     ctl = tr.params["controller"]
     controller = RatioController(tr.engine_map, **ctl)
     controller.start({"accelerator_pedal": 0.0, "engine_speed_rad_s": 0.0, "output_speed_rad_s": 0.0})
     lo, hi = ctl["ratio_min"], ctl["ratio_max"]
-    crossover = tr.scenario.controller.get("crossover_rad_s", 2.0)
     power = np.maximum(tr.output_torque * tr.output_speed, 0.0) / 0.9
     ratio, speed_efficiency, actual = np.full_like(tr.dt, lo), 1.0, None
     for _ in range(iterations):
         w_opt = np.interp(power, controller.powers, controller.opt_speeds)
-        target = _lags(w_opt, tr.dt, (ctl["target_filter_time_s"], 1.0 / crossover), controller.w_min)
+        target = _lag(w_opt, tr.dt, ctl["target_filter_time_s"], controller.w_min)
         ratio = np.clip(tr.output_speed / (target * speed_efficiency), lo, hi)
         if tr.variant == "cvt":
             ratio = _rate_limited(ratio, tr.dt, tr.params["tilt_rate"])
@@ -296,15 +297,16 @@ def strategy_ratio(tr: Trace, iterations: int = 3) -> np.ndarray:
     return ratio
 
 
-def _lags(x, dt, taus, start):
-    """Two first-order lags in series, of time constants ``taus`` [s], over the intervals (exact for an input held
-    per interval), both starting at ``start``."""
-    a1, a2 = ((1.0 - np.exp(-dt / tau)).tolist() if tau > 0.0 else [1.0] * len(dt) for tau in taus)
-    out, y1, y2 = np.empty(len(x)), start, start
-    for k, (v, p, q) in enumerate(zip(np.asarray(x, float).tolist(), a1, a2)):
-        y1 += p * (v - y1)
-        y2 += q * (y1 - y2)
-        out[k] = y2
+def _lag(x, dt, tau, start):
+    """First-order lag of time constant ``tau`` [s] over the intervals (exact for an input held per interval),
+    starting at ``start``."""
+    if tau <= 0.0:
+        return np.array(x, float)
+    alpha = (1.0 - np.exp(-dt / tau)).tolist()
+    out, y = np.empty(len(x)), start
+    for k, (v, a) in enumerate(zip(np.asarray(x, float).tolist(), alpha)):
+        y += a * (v - y)
+        out[k] = y
     return out
 
 
@@ -424,7 +426,9 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
         "energy_balance": {"fuel_minus_work_and_losses_J": 0.0, "work_minus_downstream_J": work - downstream,
                            "work_minus_downstream_relative": (work - downstream) / work if work else 0.0,
                            "coupling_defect_J": {}},
-        "speed_error_kmh": {"rms": 0.0, "max": 0.0, "max_where_followable": 0.0},
+        "speed_error_kmh": {"rms": 0.0, "max": 0.0, "max_where_followable": 0.0},  # the trace itself
+        "speed_tolerance": {"time_outside_where_followable_s": 0.0, "max_excess_where_followable_kmh": 0.0,
+                            "time_outside_s": 0.0},
         "tractive_energy_positive_kJ": float(np.sum(np.maximum(wheel_power, 0.0) * dt)) / 1e3,
         "quasi_static": {"intervals": len(dt), "traction_limited": {"count": int(limited.sum()),
                                                                    "time_s": float(np.sum(dt[limited]))},

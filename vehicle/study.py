@@ -289,18 +289,19 @@ def followable(result, interval_s, recovery_s=RECOVERY_S):
     return ~recent
 
 
-def _write_series(path, result):
-    keys = list(result.values)
+def _write_series(path, time, values):
+    keys = [k for k in values if k != "time_s"]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["time_s", *keys])
-        for k, t in enumerate(result.time):
-            w.writerow([f"{t:.4g}", *(f"{result.values[key][k]:.7g}" for key in keys)])
+        for k, t in enumerate(time):
+            w.writerow([f"{t:.4g}", *(f"{values[key][k]:.7g}" for key in keys)])
 
 
 def limit_warnings(summary: dict) -> list[str]:
     """What a run's summary shows beyond the limits the study holds itself to: the speed tolerance where the car
-    can follow, the CVT's traction safety factor (gross slip), the energy balance (0.5 %)."""
+    can follow, the CVT's traction safety factor (gross slip), the energy balance (0.5 %); for a quasi-static run
+    the demands beyond the traction capacity or the engine's full load."""
     out = []
     for variant, s in summary["variants"].items():
         outside = s["speed_tolerance"]["time_outside_where_followable_s"]
@@ -312,23 +313,45 @@ def limit_warnings(summary: dict) -> list[str]:
         if s.get("cvt_min_traction_safety_factor", math.inf) < 1.0:
             out.append(f"{variant}: gross slip, the CVT's traction safety factor fell to "
                        f"{s['cvt_min_traction_safety_factor']:.3f} while carrying power")
+        for key, what in (("traction_limited", "the CVT's traction capacity"), ("engine_full_load", "full load")):
+            n = s.get("quasi_static", {}).get(key, {"count": 0})
+            if n["count"]:
+                out.append(f"{variant}: {n['count']} intervals ({n['time_s']:g} s) ask for more than {what}")
     return out
 
 
-def run_study(scenario, out_dir, baselines=True, progress=False):
+MODES = ("cosim", "quasi-static")
+
+
+def run_study(scenario, out_dir, baselines=True, progress=False, mode="cosim"):
     """Run the scenario (and its baselines), write series, summary and plots to ``out_dir``; return the summary.
 
+    ``mode`` 'cosim' co-simulates the FMUs; 'quasi-static' runs the backward model (vehicle/quasistatic.py): the
+    same summary (plus its ``quasi_static`` section and the CVT's map set-up) and interval series, no plots.
     Nothing is written unless every variant ran; the summary's ``warnings`` name the limits a run broke
     (:func:`limit_warnings`).
     """
+    if mode not in MODES:
+        raise ValueError(f"mode = {mode!r} is not one of {', '.join(MODES)}")
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     wanted = {"ideal_cvt": scenario.baselines.get("ideal_cvt", True), "stepped": scenario.baselines.get("stepped", True)}
     variants = ["cvt"] + ([v for v in ("ideal_cvt", "stepped") if wanted[v]] if baselines else [])
-    results, summary = {}, {"scenario": scenario.name, "source": scenario.source, "variants": {}}
+    results, summary = {}, {"scenario": scenario.name, "source": scenario.source, "mode": mode, "variants": {}}
+    if mode == "quasi-static":
+        from .quasistatic import quasi_static
+
+        runs = {variant: quasi_static(scenario, variant) for variant in variants}
+        summary["variants"] = {variant: run.summary for variant, run in runs.items()}
+        return _finish(scenario, summary, variants, out_dir, {v: r.series for v, r in runs.items()}, None)
     for variant in variants:
         results[variant] = run_variant(scenario, variant, progress)
         summary["variants"][variant] = summarise(scenario, variant, results[variant])
+    return _finish(scenario, summary, variants, out_dir, None, results)
+
+
+def _finish(scenario, summary, variants, out_dir, series, results):
+    """Fuel effects, the controller's design and the warnings into the summary; everything written."""
     cvt = summary["variants"]["cvt"]["fuel_L_per_100km"]
     summary["fuel_effect_percent"] = {f"cvt_vs_{v}": 100.0 * (cvt / summary["variants"][v]["fuel_L_per_100km"] - 1.0)
                                       for v in variants if v != "cvt"}
@@ -336,9 +359,14 @@ def run_study(scenario, out_dir, baselines=True, progress=False):
     summary["warnings"] = limit_warnings(summary)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for variant, result in results.items():
-        _write_series(out / f"{variant}_timeseries.csv", result)
+    for variant in variants:
+        if results is not None:
+            _write_series(out / f"{variant}_timeseries.csv", results[variant].time, results[variant].values)
+        else:
+            _write_series(out / f"{variant}_quasi_static.csv", series[variant]["time_s"], series[variant])
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if results is None:
+        return summary
     engine = scenario.engine_map()
     min_speed = RatioController.interface.resolve({k: v for k, v in scenario.controller.items() if k not in
                                                    CONTROLLER_DESIGN_KEYS})["min_engine_speed_rpm"] * RPM
