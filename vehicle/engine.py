@@ -103,8 +103,10 @@ class EngineMap:
         return -(4.448 / 3.281) * self.displacement_L * 61.02 / 24.0 * (9.0 * x * x + 14.0 * x)
 
     def fuel_rate_g_s(self, speed, torque):
-        """Fuel rate [g/s]: bilinear in the map; below its lowest torque linear in torque (Willans line) down to the
-        closed-throttle torque, never negative; torque clamped to full load."""
+        """Fuel rate [g/s]: bilinear in the map; below its lowest torque linear in torque (the map's Willans line),
+        but never below the chord from zero fuel at the closed-throttle torque to the map's lowest torque (at high
+        speed the Willans line reaches zero fuel long before closed throttle, where an open throttle still burns
+        fuel), never negative; torque clamped to full load."""
         ws, ts, fuel = self._w, self._t, self._fuel
         w = min(max(speed, ws[0]), ws[-1])
         t = min(torque, self.full_load_torque(speed))
@@ -115,24 +117,44 @@ class EngineMap:
         hi = (1 - a) * fuel[i][j + 1] + a * fuel[i + 1][j + 1]
         if t >= ts[-1]:
             return float(hi)
-        return max(0.0, float(lo + (hi - lo) * (t - ts[j]) / (ts[j + 1] - ts[j])))  # below the map: Willans line
+        rate = lo + (hi - lo) * (t - ts[j]) / (ts[j + 1] - ts[j])  # below the map: the Willans line
+        if t < ts[0]:
+            t_ct = self.closed_throttle_torque(speed)
+            rate = max(rate, lo * (t - t_ct) / (ts[0] - t_ct))
+        return max(0.0, float(rate))
 
     def fuel_rate_and_slope(self, speed, torque):
         """:meth:`fuel_rate_g_s` over arrays, and its slope in the torque [g/s/(N m)] (0 where the rate is clamped
         at zero): the vectorised form, for the quasi-static mode; the scalar one serves the per-step engine
         model, and the tests check that the two agree."""
-        ws, ts = self.speeds, self.torques
         speed, torque = np.broadcast_arrays(np.asarray(speed, float), np.asarray(torque, float))
+        rows = self.at_speed(speed.ravel())
+        rate, slope = self.on_rows(rows, torque.reshape(len(rows[0]), -1))
+        return rate.reshape(speed.shape), slope.reshape(speed.shape)
+
+    def at_speed(self, speed):
+        """The map at each speed [rad/s] of a 1-D array, for :meth:`on_rows`: (fuel rate at the map's torques,
+        rows (speeds, torques); closed-throttle torque; full-load torque)."""
+        ws = self.speeds
         w = np.clip(speed, ws[0], ws[-1])
-        t = np.minimum(torque, np.interp(speed, self.full_load_speeds, self.full_load_torques))
         i = np.clip(np.searchsorted(ws, w, side="right") - 1, 0, len(ws) - 2)
-        a = (w - ws[i]) / (ws[i + 1] - ws[i])
+        a = ((w - ws[i]) / (ws[i + 1] - ws[i]))[:, None]
+        rows = (1 - a) * self.fuel_rate[i] + a * self.fuel_rate[i + 1]
+        return rows, self.closed_throttle_torque(speed), np.interp(speed, self.full_load_speeds, self.full_load_torques)
+
+    def on_rows(self, rows, torque):
+        """Fuel rate and slope at ``torque`` (speeds, any) [N m] on the rows of :meth:`at_speed`."""
+        ts = self.torques
+        f, t_ct, t_wot = rows
+        t = np.minimum(torque, t_wot[:, None])
         j = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(ts) - 2)
-        f = self.fuel_rate
-        lo = (1 - a) * f[i, j] + a * f[i + 1, j]
-        hi = (1 - a) * f[i, j + 1] + a * f[i + 1, j + 1]
+        lo, hi = np.take_along_axis(f, j, axis=1), np.take_along_axis(f, j + 1, axis=1)
         slope = (hi - lo) / (ts[j + 1] - ts[j])
         rate = np.where(t >= ts[-1], hi, lo + slope * (t - ts[j]))
+        chord_slope = (f[:, 0] / (ts[0] - t_ct))[:, None]
+        chord = (t < ts[0]) & (chord_slope * (t - t_ct[:, None]) > rate)
+        rate = np.where(chord, chord_slope * (t - t_ct[:, None]), rate)
+        slope = np.where(chord, chord_slope, slope)
         slope = np.where((t >= ts[-1]) | (torque > t), 0.0, slope)  # full load: the torque goes no further
         return np.maximum(rate, 0.0), np.where(rate > 0.0, slope, 0.0)
 

@@ -19,8 +19,8 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
   engagement of vehicle/clutch.py) cannot carry the torque, the engine at the speed where it can; open (the engine
   idling, the brakes doing the work) when the disc turns below the engagement start and the torque is negative;
 * engine: brake torque = the transmission's input torque + the inertia torques of the engine, flywheel, clutch disc
-  and CVT input, linearised in the fuel (fuel = fuel(T0) + dfuel/dT J alpha, with alpha the forward difference of
-  the interval speeds); closed throttle limits the engine braking (the brakes take the rest), fuel cut-off above
+  and CVT input (J alpha, alpha the forward difference of the interval speeds), the fuel at that torque
+  (:func:`engine_fuel`); closed throttle limits the engine braking (the brakes take the rest), fuel cut-off above
   ``fuel_cut_speed_rpm`` at closed throttle, idle at rest. A demand beyond full load is counted and fuelled at the
   full-load BSFC (a co-simulated car falls behind there and makes the work up later).
 
@@ -75,6 +75,15 @@ class Trace:
     @property
     def wheel_power(self) -> np.ndarray:
         return sum(self.wheel_energy.values()) / self.dt
+
+    @property
+    def inertias(self) -> tuple[float, float]:
+        """[kg m^2] at the engine speed (engine and flywheel) and at the transmission's input speed (clutch disc and
+        the transmission's input: the CVT's input disc with its lumped inertia, or the baseline's input)."""
+        cl = self.params["clutch"]
+        j_in = self.params["cvt_inertias"]["input"] if self.variant == "cvt" else \
+            self.params["transmission"]["input_inertia_kg_m2"]
+        return cl["engine_inertia_kg_m2"], cl["disc_inertia_kg_m2"] + j_in
 
 
 def trace(scenario: Scenario, variant: str = "cvt", substeps: int = 1, opmap: OperatingMap | None = None,
@@ -211,22 +220,38 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
     carried = np.where(limited, carried_out * w_out / eta, demand)
     p_in, p_out = t_c * w_in, carried_out * w_out
     t_e = t_c
-    fuel, slope = m.fuel_rate_and_slope(w_e, t_e)
-    # beyond full load (the car of a co-simulation falls behind and makes the work up later): the full-load BSFC
-    t_wot = np.interp(w_e, m.full_load_speeds, m.full_load_torques)
-    over = t_e > t_wot
-    slope = np.where(over, fuel / np.maximum(t_wot, 1e-9), slope)
-    fuel = np.where(over, fuel * t_e / np.maximum(t_wot, 1e-9), fuel)
-    cut = ((t_e <= t_ct) & (w_e > en["fuel_cut_speed_rpm"] * RPM)) | (w_e > en["max_speed_rpm"] * RPM)
-    fuel = np.where(cut, 0.0, fuel)
-    slope = np.where(cut | braking, 0.0, slope)
+    fuel = engine_fuel(tr, w_e, t_e)
     losses = (op["loss_slip_W"] + op["loss_spin_W"] + op["loss_bearing_W"]) if op and full else np.abs(p_in - p_out)
     return {"ratio": ratio, "input_speed": w_in, "input_torque": t_c, "output_torque": carried_out,
-            "engine_speed": w_e, "engine_torque": t_e, "fuel_rate": fuel, "fuel_slope": slope, "braking": braking,
-            "clutch_open": open_, "fuel_cut": cut, "cvt": op, "transmission_loss": np.where(moving, losses, 0.0),
+            "engine_speed": w_e, "engine_torque": t_e, "fuel_rate": fuel, "braking": braking,
+            "clutch_open": open_, "fuel_cut": fuel == 0.0, "cvt": op, "transmission_loss": np.where(moving, losses, 0.0),
             "carried_wheel_power": carried, "moving": moving,
-            "full_load": over,
+            "full_load": t_e > np.interp(w_e, m.full_load_speeds, m.full_load_torques),
             "traction_limited": op.get("limited", np.zeros(shape, bool)) & moving & ~limited}
+
+
+def engine_fuel(tr: Trace, speed: np.ndarray, torque: np.ndarray, rows=None) -> np.ndarray:
+    """Fuel rate [g/s] of the engine at ``speed`` [rad/s] and brake ``torque`` [N m] (arrays): the map
+    (:meth:`vehicle.engine.EngineMap.fuel_rate_and_slope`); closed throttle at or below its torque, with the fuel
+    cut off above ``fuel_cut_speed_rpm`` and above ``max_speed_rpm``; beyond full load the full-load BSFC (the car
+    of a co-simulation falls behind there and makes the work up later). ``rows``: the map at a 1-D ``speed``
+    (:meth:`~vehicle.engine.EngineMap.at_speed`) for a ``torque`` of shape (speeds, any)."""
+    en, m = tr.params["engine"], tr.engine_map
+    speed, torque = np.asarray(speed, float), np.asarray(torque, float)
+    if rows is None:
+        speed, torque = np.broadcast_arrays(speed, torque)
+        shape = speed.shape
+        speed, torque = speed.ravel(), torque.reshape(-1, 1)
+        rows = m.at_speed(speed)
+    else:
+        shape = torque.shape
+    t_ct, t_wot = rows[1][:, None], rows[2][:, None]
+    torque = np.maximum(torque, t_ct)
+    fuel = m.on_rows(rows, torque)[0]
+    fuel = np.where(torque > t_wot, fuel * torque / np.maximum(t_wot, 1e-9), fuel)
+    w = speed[:, None]
+    cut = ((torque <= t_ct) & (w > en["fuel_cut_speed_rpm"] * RPM)) | (w > en["max_speed_rpm"] * RPM)
+    return np.where(cut, 0.0, fuel).reshape(shape)
 
 
 def _gear_input_torque(tr, t_out, ratio):
@@ -247,25 +272,17 @@ def _gear_output_torque(tr, t_in, ratio):
 def inertia_torque(tr: Trace, engine_speed: np.ndarray, input_speed: np.ndarray) -> np.ndarray:
     """Inertia torque [N m] at the engine over each interval: the engine and flywheel at the engine speed, the
     clutch disc and the transmission's input at the input speed (forward differences of the interval speeds)."""
-    cl = tr.params["clutch"]
-    j_in = cl["disc_inertia_kg_m2"] + _input_inertia(tr)
-    fwd = lambda w: np.diff(w, axis=0, append=w[-1:]) / (tr.dt if w.ndim == 1 else tr.dt[:, None])  # noqa: E731
-    return cl["engine_inertia_kg_m2"] * fwd(engine_speed) + j_in * fwd(input_speed)
+    j_e, j_in = tr.inertias
+    fwd = lambda w: np.diff(w, append=w[-1:]) / tr.dt  # noqa: E731
+    return j_e * fwd(engine_speed) + j_in * fwd(input_speed)
 
 
 def _inertia_power(tr, w_e, w_in, braking, mid):
     """Power [W] of the inertia torques at the mid-interval speeds (the engine's share where it is not at closed
     throttle: there the brakes absorb the difference)."""
-    cl = tr.params["clutch"]
+    j_e, j_in = tr.inertias
     fwd = lambda w: np.diff(w, append=w[-1:]) / tr.dt  # noqa: E731
-    return np.where(braking, 0.0, cl["engine_inertia_kg_m2"] * fwd(w_e) * mid(w_e)
-                    + (cl["disc_inertia_kg_m2"] + _input_inertia(tr)) * fwd(w_in) * mid(w_in))
-
-
-def _input_inertia(tr: Trace) -> float:
-    if tr.variant == "cvt":
-        return tr.params["cvt_inertias"]["input"]
-    return tr.params["transmission"]["input_inertia_kg_m2"]
+    return np.where(braking, 0.0, j_e * fwd(w_e) * mid(w_e) + j_in * fwd(w_in) * mid(w_in))
 
 
 # ------------------------------------------------------------------------------------------- the strategy
@@ -379,8 +396,8 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
     dt = tr.dt
     w_e, w_in = pts["engine_speed"], pts["input_speed"]
     inertia = inertia_torque(tr, w_e, w_in)
-    fuel_rate = np.maximum(pts["fuel_rate"] + pts["fuel_slope"] * inertia, 0.0)
     t_e = pts["engine_torque"] + np.where(pts["braking"], 0.0, inertia)
+    fuel_rate = engine_fuel(tr, w_e, t_e)
     # the inertia torques' work at the mid-interval speeds: exactly the change of the kinetic energy
     mid = lambda w: 0.5 * (w + np.append(w[1:], w[-1]))  # noqa: E731
     en = tr.params["engine"]
@@ -409,10 +426,9 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
                    "rolling_resistance": float(np.sum(tr.wheel_energy["rolling"])),
                    "grade": float(np.sum(tr.wheel_energy["grade"])), "brakes": float(np.sum(brakes))})
     kinetic = float(np.sum(tr.wheel_energy["kinetic"]))
-    j = tr.params["clutch"]
-    energy["kinetic_and_elastic_change"] = kinetic + 0.5 * (j["engine_inertia_kg_m2"] * (w_e[-1] ** 2 - w_e[0] ** 2)
-                                                            + (j["disc_inertia_kg_m2"] + _input_inertia(tr))
-                                                            * (w_in[-1] ** 2 - w_in[0] ** 2))
+    j_e, j_in = tr.inertias
+    energy["kinetic_and_elastic_change"] = kinetic + 0.5 * (j_e * (w_e[-1] ** 2 - w_e[0] ** 2)
+                                                            + j_in * (w_in[-1] ** 2 - w_in[0] ** 2))
     downstream = sum(v for k, v in energy.items() if k not in ("fuel", "engine_losses", "engine_work"))
     distance_km = float(np.sum(0.5 * (tr.v0 + tr.v1) * dt)) / 1e3
     density = en["fuel_density_kg_per_L"]

@@ -8,6 +8,7 @@ breakdown with its balance, speed-trace errors), time series and plots.
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 import tomllib
@@ -166,8 +167,14 @@ def cvt_model(scenario):
 
 
 def cvt_design(scenario):
-    """(Variator, DynamicParameters, initial state) of the scenario's CVT, without its contact tables."""
-    return _cvt_design(scenario.variator, scenario.cvt_parameters)
+    """(Variator, DynamicParameters, initial state) of the scenario's CVT, without its contact tables (built once
+    per design in a process: the variator and the parameters are immutable)."""
+    return _design_of(scenario.variator, json.dumps(scenario.cvt_parameters, sort_keys=True))
+
+
+@functools.lru_cache(maxsize=64)
+def _design_of(variator, values_json):
+    return _cvt_design(variator, json.loads(values_json))
 
 
 def stop_time(scenario):

@@ -1,0 +1,133 @@
+"""The fuel-optimal ratio schedule of a cycle: the lower bound a ratio strategy is measured against.
+
+Dynamic programming over the quasi-static model (vehicle/quasistatic.py, the same maps and the same per-interval
+cost): the state of an interval is the CVT's ideal ratio, chosen from the ratios that put the engine on a grid of
+``speeds`` over the controller's speed band (plus the operating line's own ratio, so that the optimum can never be
+worse than the strategy's); the cost of a step is its fuel with the engine's inertia torque of the speed change
+(the fuel at the engine's torque with it, as in the quasi-static mode); the
+constraints are the ratio range, the tilt actuator's rate limit
+between intervals and the traction capacity (a ratio whose demand exceeds it is excluded; where every ratio
+would, all are kept and counted). The optimum is then evaluated by the quasi-static model itself, so that its fuel
+and energies are those of the same model as the operating line's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .engine import RPM
+from .quasistatic import QuasiStaticResult, Trace, engine_fuel, evaluate_schedule, interval_points, strategy_ratio, trace
+from .scenario import Scenario, load_scenario
+
+__all__ = ["optimal_ratio", "OptimalResult", "shortest_path"]
+
+
+def shortest_path(n_stages: int, stage_cost, last_cost: np.ndarray) -> tuple[float, np.ndarray]:
+    """Minimum-cost path through ``n_stages`` layers of states by backward recursion.
+
+    Parameters
+    ----------
+    n_stages : int
+        Number of layers (intervals).
+    stage_cost : callable
+        ``stage_cost(k)`` -> (m_k, m_{k+1}) array: the cost of going from state i of layer k to state j of layer
+        k + 1 (inf where not allowed), for k = 0 .. n_stages - 2.
+    last_cost : ndarray
+        (m_{n-1},) cost of the states of the last layer.
+
+    Returns
+    -------
+    (total cost, path: the state index of every layer)
+    """
+    value = np.asarray(last_cost, float)
+    policy = [None] * (n_stages - 1)
+    for k in range(n_stages - 2, -1, -1):
+        total = stage_cost(k) + value[None, :]
+        policy[k] = np.argmin(total, axis=1)
+        value = total[np.arange(total.shape[0]), policy[k]]
+    path = np.empty(n_stages, dtype=int)
+    path[0] = int(np.argmin(value))
+    for k in range(n_stages - 1):
+        path[k + 1] = policy[k][path[k]]
+    return float(value[path[0]]), path
+
+
+@dataclass
+class OptimalResult:
+    """The optimal schedule and the operating line's, both run by the quasi-static model."""
+
+    optimal: QuasiStaticResult
+    operating_line: QuasiStaticResult
+    grid: dict
+
+    @property
+    def gap_percent(self) -> float:
+        """How much more fuel the operating line burns than the optimum [%]."""
+        return 100.0 * (self.operating_line.fuel_L_per_100km / self.optimal.fuel_L_per_100km - 1.0)
+
+    def summary(self) -> dict:
+        return {"scenario": self.optimal.summary["scenario"], "cycle": self.optimal.summary["cycle"],
+                "optimal": self.optimal.summary, "operating_line": self.operating_line.summary,
+                "gap_percent": self.gap_percent, "grid": self.grid}
+
+
+def candidate_ratios(tr: Trace, speeds_rad_s: np.ndarray, line: np.ndarray | None) -> np.ndarray:
+    """Ideal ratios (intervals, candidates): those that put the engine at each of the speeds (within the ratio
+    range), and the operating line's (``line``) as the last."""
+    ctl = tr.params["controller"]
+    ratios = np.clip(tr.output_speed[:, None] / np.asarray(speeds_rad_s, float)[None, :], ctl["ratio_min"],
+                     ctl["ratio_max"])
+    return ratios if line is None else np.concatenate([ratios, np.asarray(line, float)[:, None]], axis=1)
+
+
+def optimal_schedule(tr: Trace, candidates: np.ndarray) -> tuple[np.ndarray, dict]:
+    """The fuel-optimal choice among the candidate ratios of every interval; returns (schedule, counts)."""
+    pts = interval_points(tr, candidates, full=False)
+    dt = tr.dt
+    j_e, j_in = tr.inertias
+    fuel, w_e, w_in, t_e = pts["fuel_rate"], pts["engine_speed"], pts["input_speed"], pts["engine_torque"]
+    braking = pts["braking"]
+    blocked = pts["traction_limited"]
+    hopeless = blocked.all(axis=1)
+    blocked = blocked & ~hopeless[:, None]  # where every ratio exceeds the capacity, all stay (counted)
+    tilt = None
+    if "tilt_rate" in tr.params:
+        table = tr.params["tilt_rate"]
+        tilt = np.interp(candidates, table["ratios"], table["tilts"])
+        reach = table["rate_rad_s"] * dt * (1 + 1e-9) + 1e-12
+
+    def stage_cost(k):
+        inertia = (j_e * (w_e[k + 1][None, :] - w_e[k][:, None]) + j_in * (w_in[k + 1][None, :] - w_in[k][:, None])) / dt[k]
+        rows = tr.engine_map.at_speed(w_e[k])
+        cost = np.where(braking[k][:, None], fuel[k][:, None],
+                        engine_fuel(tr, w_e[k], t_e[k][:, None] + inertia, rows)) * dt[k]
+        cost[blocked[k], :] = np.inf
+        cost[:, blocked[k + 1]] = np.inf
+        if tilt is not None:
+            cost[np.abs(tilt[k + 1][None, :] - tilt[k][:, None]) > reach[k]] = np.inf
+        return cost
+
+    last = np.where(blocked[-1], np.inf, fuel[-1] * dt[-1])
+    _, path = shortest_path(len(dt), stage_cost, last)
+    schedule = candidates[np.arange(len(dt)), path]
+    return schedule, {"intervals_beyond_capacity_for_every_ratio": int(hopeless.sum())}
+
+
+def optimal_ratio(scenario: Scenario | str, speeds: int = 100, *, opmap=None, executor=None) -> OptimalResult:
+    """The fuel-optimal ratio schedule of a scenario's cycle (dynamic programming over ``speeds`` engine speeds in
+    the controller's band, the operating line's ratio included) and the operating line's quasi-static run."""
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    if not (isinstance(speeds, int) and 2 <= speeds <= 2000):
+        raise ValueError(f"speeds = {speeds!r} is outside the allowed range [2, 2000]")
+    tr = trace(scenario, "cvt", opmap=opmap, executor=executor)
+    line = strategy_ratio(tr)
+    ctl = tr.params["controller"]
+    grid = np.linspace(ctl["min_engine_speed_rpm"], ctl["max_engine_speed_rpm"], speeds) * RPM
+    schedule, counts = optimal_schedule(tr, candidate_ratios(tr, grid, line))
+    setup = {"engine_speeds": speeds, "band_rpm": [ctl["min_engine_speed_rpm"], ctl["max_engine_speed_rpm"]],
+             "ratio_range": [ctl["ratio_min"], ctl["ratio_max"]],
+             "tilt_rate_limit_rad_s": tr.params["tilt_rate"]["rate_rad_s"], **counts}
+    return OptimalResult(evaluate_schedule(tr, schedule), evaluate_schedule(tr, line), setup)
