@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import sys
 from pathlib import Path
 
@@ -106,6 +107,34 @@ def _cmd_design_controller(args):
         raise ValueError("the design does not meet its targets (see above)")
 
 
+def _cmd_optimal(args):
+    from .engine import RPM
+    from .optimal import DRIVABILITY_RPM_PER_S, optimal_ratio
+    from .plots import plot_schedules
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    result = optimal_ratio(scenario, speeds=args.speeds)
+    drivable = optimal_ratio(scenario, speeds=args.speeds, max_engine_acceleration_rpm_per_s=DRIVABILITY_RPM_PER_S)
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = result.summary()
+    summary["drivable"] = {"max_engine_acceleration_rpm_per_s": DRIVABILITY_RPM_PER_S,
+                           "fuel_L_per_100km": drivable.optimal.fuel_L_per_100km, "gap_percent": drivable.gap_percent,
+                           "energy_kJ": drivable.optimal.energy_kJ}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    ctl = result.grid
+    engine = scenario.engine_map()
+    line = engine.optimal_operating_line(speed_min=ctl["band_rpm"][0] * RPM)
+    plot_schedules(engine, {"optimal (DP)": result.optimal, f"optimal, <= {DRIVABILITY_RPM_PER_S:g} rpm/s":
+                            drivable.optimal, "operating line": result.operating_line},
+                   out / "schedules.png", line, f"{scenario.name}, {scenario.cycle}: BSFC [g/kWh]")
+    print(f"{scenario.name} / {scenario.cycle}: optimal {result.optimal.fuel_L_per_100km:.3f} L/100 km, operating "
+          f"line {result.operating_line.fuel_L_per_100km:.3f} L/100 km: the line burns {result.gap_percent:.2f} % more "
+          f"({drivable.gap_percent:.2f} % more than an optimum that accelerates the engine by at most "
+          f"{DRIVABILITY_RPM_PER_S:g} rpm/s)  -> {out}")
+
+
 def _cmd_size(args):
     from .scenario import load_scenario
     from .sizing import size_check
@@ -170,6 +199,13 @@ def build_parser():
     p.add_argument("--mode", choices=("cosim", "quasi-static"), default="cosim",
                    help="co-simulation of the FMUs (default) or the quasi-static backward model (milliseconds)")
     p.set_defaults(func=_cmd_cycle)
+
+    p = sub.add_parser("optimal", help="the fuel-optimal ratio schedule of the cycle (dynamic programming) against "
+                       "the controller's operating line")
+    p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
+    p.add_argument("--speeds", type=int, default=100, help="engine speeds of the grid (default %(default)s)")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.set_defaults(func=_cmd_optimal)
 
     p = sub.add_parser("design-controller", help="design the ratio controller (python-control) and print margins")
     p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)

@@ -7,8 +7,13 @@ worse than the strategy's); the cost of a step is its fuel with the engine's ine
 (the fuel at the engine's torque with it, as in the quasi-static mode); the
 constraints are the ratio range, the tilt actuator's rate limit
 between intervals and the traction capacity (a ratio whose demand exceeds it is excluded; where every ratio
-would, all are kept and counted). The optimum is then evaluated by the quasi-static model itself, so that its fuel
-and energies are those of the same model as the operating line's.
+would, all are kept and counted); optionally a drivability bound on the engine's acceleration
+(:data:`DRIVABILITY_RPM_PER_S`, or as fast as the operating line accelerates in that interval, so that the line
+stays a feasible path; ``cvt-fmu optimal`` reports both). Without that bound the optimum pumps the engine's
+flywheel: it spins the engine up at a high torque and lets it glide down at a
+low one, 1700 to 3500 rpm and back every second (6 % less fuel per pulse on WLTC 3b): physical in the model (a
+lossless inertia, the BSFC map's poor part load), not a drivable strategy. The optimum is then evaluated by the
+quasi-static model itself, so that its fuel and energies are those of the same model as the operating line's.
 """
 
 from __future__ import annotations
@@ -68,6 +73,7 @@ class OptimalResult:
         return 100.0 * (self.operating_line.fuel_L_per_100km / self.optimal.fuel_L_per_100km - 1.0)
 
     def summary(self) -> dict:
+        """The ``cvt-fmu optimal`` summary: both runs (the quasi-static summary schema), the gap, the set-up."""
         return {"scenario": self.optimal.summary["scenario"], "cycle": self.optimal.summary["cycle"],
                 "optimal": self.optimal.summary, "operating_line": self.operating_line.summary,
                 "gap_percent": self.gap_percent, "grid": self.grid}
@@ -82,8 +88,11 @@ def candidate_ratios(tr: Trace, speeds_rad_s: np.ndarray, line: np.ndarray | Non
     return ratios if line is None else np.concatenate([ratios, np.asarray(line, float)[:, None]], axis=1)
 
 
-def optimal_schedule(tr: Trace, candidates: np.ndarray) -> tuple[np.ndarray, dict]:
-    """The fuel-optimal choice among the candidate ratios of every interval; returns (schedule, counts)."""
+def optimal_schedule(tr: Trace, candidates: np.ndarray, max_acceleration: float = np.inf,
+                     line: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+    """The fuel-optimal choice among the candidate ratios of every interval, the engine speed changing by at most
+    ``max_acceleration`` [rad/s^2] times the interval, or as much as the operating line's ``line`` (a schedule)
+    does there; returns (schedule, counts)."""
     pts = interval_points(tr, candidates, full=False)
     dt = tr.dt
     j_e, j_in = tr.inertias
@@ -101,23 +110,35 @@ def optimal_schedule(tr: Trace, candidates: np.ndarray) -> tuple[np.ndarray, dic
     def stage_cost(k):
         inertia = (j_e * (w_e[k + 1][None, :] - w_e[k][:, None]) + j_in * (w_in[k + 1][None, :] - w_in[k][:, None])) / dt[k]
         rows = tr.engine_map.at_speed(w_e[k])
-        cost = np.where(braking[k][:, None], fuel[k][:, None],
-                        engine_fuel(tr, w_e[k], t_e[k][:, None] + inertia, rows)) * dt[k]
+        total = t_e[k][:, None] + inertia
+        cost = np.where(braking[k][:, None], fuel[k][:, None], engine_fuel(tr, w_e[k], total, rows)) * dt[k]
+
         cost[blocked[k], :] = np.inf
         cost[:, blocked[k + 1]] = np.inf
         if tilt is not None:
             cost[np.abs(tilt[k + 1][None, :] - tilt[k][:, None]) > reach[k]] = np.inf
+        cost[np.abs(w_e[k + 1][None, :] - w_e[k][:, None]) > reach_e[k]] = np.inf
         return cost
 
+    reach_e = max_acceleration * dt * (1 + 1e-9)
+    if line is not None:
+        w_line = interval_points(tr, line, full=False)["engine_speed"]
+        reach_e = np.maximum(reach_e, np.abs(np.diff(w_line, append=w_line[-1])) * (1 + 1e-9) + 1e-9)
     last = np.where(blocked[-1], np.inf, fuel[-1] * dt[-1])
     _, path = shortest_path(len(dt), stage_cost, last)
     schedule = candidates[np.arange(len(dt)), path]
     return schedule, {"intervals_beyond_capacity_for_every_ratio": int(hopeless.sum())}
 
 
-def optimal_ratio(scenario: Scenario | str, speeds: int = 100, *, opmap=None, executor=None) -> OptimalResult:
+DRIVABILITY_RPM_PER_S = 1000.0  # the drivability bound of the engine's acceleration (module docstring)
+
+
+def optimal_ratio(scenario: Scenario | str, speeds: int = 100, *, max_engine_acceleration_rpm_per_s: float = np.inf,
+                  opmap=None, executor=None) -> OptimalResult:
     """The fuel-optimal ratio schedule of a scenario's cycle (dynamic programming over ``speeds`` engine speeds in
-    the controller's band, the operating line's ratio included) and the operating line's quasi-static run."""
+    the controller's band, the operating line's ratio included; the engine accelerating by at most
+    ``max_engine_acceleration_rpm_per_s``, or as fast as the operating line does, ``inf`` for no bound) and the
+    operating line's quasi-static run."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     if not (isinstance(speeds, int) and 2 <= speeds <= 2000):
@@ -126,8 +147,13 @@ def optimal_ratio(scenario: Scenario | str, speeds: int = 100, *, opmap=None, ex
     line = strategy_ratio(tr)
     ctl = tr.params["controller"]
     grid = np.linspace(ctl["min_engine_speed_rpm"], ctl["max_engine_speed_rpm"], speeds) * RPM
-    schedule, counts = optimal_schedule(tr, candidate_ratios(tr, grid, line))
+    if not max_engine_acceleration_rpm_per_s > 0:
+        raise ValueError(f"max_engine_acceleration_rpm_per_s = {max_engine_acceleration_rpm_per_s!r} must be "
+                         "positive (inf: no bound)")
+    schedule, counts = optimal_schedule(tr, candidate_ratios(tr, grid, line), max_engine_acceleration_rpm_per_s * RPM,
+                                        line)
     setup = {"engine_speeds": speeds, "band_rpm": [ctl["min_engine_speed_rpm"], ctl["max_engine_speed_rpm"]],
              "ratio_range": [ctl["ratio_min"], ctl["ratio_max"]],
-             "tilt_rate_limit_rad_s": tr.params["tilt_rate"]["rate_rad_s"], **counts}
+             "tilt_rate_limit_rad_s": tr.params["tilt_rate"]["rate_rad_s"],
+             "max_engine_acceleration_rpm_per_s": max_engine_acceleration_rpm_per_s, **counts}
     return OptimalResult(evaluate_schedule(tr, schedule), evaluate_schedule(tr, line), setup)

@@ -7,7 +7,7 @@ from matplotlib.figure import Figure
 
 from .engine import RPM
 
-__all__ = ["plot_study", "plot_speed", "plot_engine_map", "plot_ratio_efficiency", "plot_energy"]
+__all__ = ["plot_study", "plot_speed", "plot_engine_map", "plot_ratio_efficiency", "plot_energy", "plot_schedules"]
 
 LABELS = {"cvt": "traction CVT", "ideal_cvt": "ideal CVT", "stepped": "6-speed automatic"}
 
@@ -30,8 +30,9 @@ def plot_speed(results, path, title=""):
     fig.savefig(path, dpi=120)
 
 
-def plot_engine_map(engine_map, results, path, optimal_line=None, title=""):
-    """Engine operating points of every variant on the BSFC map, with the full-load curve and the optimal line."""
+def plot_engine_map(engine_map, points, path, optimal_line=None, title=""):
+    """Engine operating points on the BSFC map (``points``: label -> (speeds [rpm], torques [N m]) where the
+    engine fires), with the full-load curve and the optimal line."""
     w = np.linspace(engine_map.speeds[0], engine_map.speeds[-1], 120)
     t = np.linspace(5.0, float(np.max(engine_map.full_load_torques)), 100)
     bsfc = np.array([[engine_map.bsfc_g_per_kWh(wi, ti) if ti <= engine_map.full_load_torque(wi) else np.nan
@@ -45,10 +46,8 @@ def plot_engine_map(engine_map, results, path, optimal_line=None, title=""):
     if optimal_line is not None:
         powers, speeds = optimal_line
         ax.plot(speeds / RPM, powers / speeds, "k--", lw=1.2, label="optimal operating line")
-    for variant, r in results.items():
-        firing = r["engine.fuel_rate_g_per_s"] > 0
-        ax.plot(r["clutch.engine_speed_rad_s"][firing] / RPM, r["engine.engine_torque_Nm"][firing], ".", ms=1.5,
-                alpha=0.4, label=LABELS[variant])
+    for label, (speed_rpm, torque) in points.items():
+        ax.plot(speed_rpm, torque, ".", ms=1.5, alpha=0.4, label=label)
     ax.set(xlabel="engine speed [rpm]", ylabel="engine torque [N m]", title=title or "BSFC [g/kWh]",
            xlim=(engine_map.speeds[0] / RPM, engine_map.speeds[-1] / RPM), ylim=(0, t[-1] * 1.05))
     ax.legend(loc="lower right", markerscale=6)
@@ -104,7 +103,41 @@ def plot_study(engine_map, optimal_line, results, summary, out_dir):
     """All plots of a study into ``out_dir`` (``optimal_line``: (powers [W], speeds [rad/s]) of the controller)."""
     name = f"{summary['scenario']}, {next(iter(summary['variants'].values()))['cycle']}"
     plot_speed(results, out_dir / "speed.png", name)
-    plot_engine_map(engine_map, results, out_dir / "engine_map.png", optimal_line, f"{name}: BSFC [g/kWh]")
+    firing = {LABELS[v]: r["engine.fuel_rate_g_per_s"] > 0 for v, r in results.items()}
+    points = {LABELS[v]: (r["clutch.engine_speed_rad_s"][firing[LABELS[v]]] / RPM,
+                          r["engine.engine_torque_Nm"][firing[LABELS[v]]]) for v, r in results.items()}
+    plot_engine_map(engine_map, points, out_dir / "engine_map.png", optimal_line, f"{name}: BSFC [g/kWh]")
     if "cvt" in results:
         plot_ratio_efficiency(results["cvt"], out_dir / "ratio_efficiency.png", name)
     plot_energy(summary, out_dir / "energy.png", name)
+
+
+def plot_schedules(engine_map, runs, path, optimal_line=None, title=""):
+    """Ratio schedules (``runs``: label -> QuasiStaticResult): their engine points on the BSFC map and their
+    engine speeds against time."""
+    fig = Figure(figsize=(11, 10))
+    ax_map, ax_t = fig.subplots(2, 1, gridspec_kw={"height_ratios": [3, 2]})
+    w = np.linspace(engine_map.speeds[0], engine_map.speeds[-1], 120)
+    t = np.linspace(5.0, float(np.max(engine_map.full_load_torques)), 100)
+    bsfc = np.array([[engine_map.bsfc_g_per_kWh(wi, ti) if ti <= engine_map.full_load_torque(wi) else np.nan
+                      for wi in w] for ti in t])
+    cs = ax_map.contour(w / RPM, t, bsfc, levels=[230, 240, 250, 260, 280, 300, 330, 370, 420, 500, 600],
+                        colors="grey", linewidths=0.7)
+    ax_map.clabel(cs, fmt="%d", fontsize=7)
+    ax_map.plot(engine_map.full_load_speeds / RPM, engine_map.full_load_torques, "k-", lw=1.5, label="full load")
+    if optimal_line is not None:
+        powers, speeds = optimal_line
+        ax_map.plot(speeds / RPM, powers / speeds, "k--", lw=1.2, label="optimal operating line")
+    for label, run in runs.items():
+        s = run.series
+        firing = s["fuel_rate_g_per_s"] > 0
+        ax_map.plot(s["engine_speed_rpm"][firing], s["engine_torque_Nm"][firing], ".", ms=2.5, alpha=0.5,
+                    label=f"{label}: {run.fuel_L_per_100km:.3f} L/100 km")
+        ax_t.plot(s["time_s"], s["engine_speed_rpm"], lw=0.7, label=label)
+    ax_map.set(xlabel="engine speed [rpm]", ylabel="engine torque [N m]", title=title or "BSFC [g/kWh]",
+               xlim=(engine_map.speeds[0] / RPM, engine_map.speeds[-1] / RPM), ylim=(0, t[-1] * 1.05))
+    ax_map.legend(loc="lower right", markerscale=4)
+    ax_t.set(xlabel="time [s]", ylabel="engine speed [rpm]")
+    ax_t.legend(loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
