@@ -210,6 +210,10 @@ class OperatingMap:
         self._q["feasible"] = self.feasible.astype(float).ravel()
         n_t = len(self.input_torque_Nm)
         self._rows = np.array([0, n_t, len(self.ideal_ratio) * n_t, (len(self.ideal_ratio) + 1) * n_t])
+        # the transmissible torques of every (speed, ratio) node: feasible nodes first .. last (contiguous about 0)
+        feasible = self.feasible.reshape(-1, n_t)
+        self._first = np.argmax(feasible, axis=1)
+        self._last = n_t - 1 - np.argmax(feasible[:, ::-1], axis=1)
 
     def at_output_torque(self, speed, ratio, output_torque, quantities=OPERATING_QUANTITIES):
         """The operating points that deliver ``output_torque`` [N m] at input ``speed`` [rad/s] and ideal
@@ -221,17 +225,21 @@ class OperatingMap:
         r = np.clip(ratio, self.ideal_ratio[0], self.ideal_ratio[-1])
         t = t_out * r  # referred to the input, as stored; nearly the input torque itself
         axis, n_t = self.input_torque_Nm, len(self.input_torque_Nm)
-        k, _ = _locate(axis, t)
-        for _ in range(n_t):  # walk the torque cells (the output torque rises with the input torque)
+        # the torque cells where all four nodes transmit: the output torque rises with the input torque there
+        nodes = cell[0] // n_t  # the four (speed, ratio) nodes of each point's cell
+        k_lo = np.max(self._first[nodes], axis=1)
+        k_hi = np.maximum(np.min(self._last[nodes], axis=1) - 1, k_lo)
+        k = np.clip(_locate(axis, t)[0], k_lo, k_hi)
+        for _ in range(n_t):  # walk the torque cells to the one holding the demand
             lo, hi = self._bilinear("output_torque_Nm", cell, k), self._bilinear("output_torque_Nm", cell, k + 1)
-            step = np.where((t < lo) & (k > 0), -1, np.where((t > hi) & (k < n_t - 2), 1, 0))
+            step = np.where((t < lo) & (k > k_lo), -1, np.where((t > hi) & (k < k_hi), 1, 0))
             if not step.any():
                 break
             k = k + step
         frac = np.clip(np.divide(t - lo, hi - lo, out=np.zeros_like(t), where=hi > lo), 0.0, 1.0)
         out = self._trilinear(quantities, cell, k, frac, r)
         scale = 1e-9 * np.abs(t) + 1e-9
-        out["limited"] = (t > hi + scale) | (t < lo - scale)
+        out["limited"] = (t > hi + scale) | (t < lo - scale)  # beyond the capacity: the point is the capacity's
         return out
 
     def at_input_torque(self, speed, ratio, input_torque, quantities=OPERATING_QUANTITIES):

@@ -135,6 +135,29 @@ def _cmd_optimal(args):
           f"{DRIVABILITY_RPM_PER_S:g} rpm/s)  -> {out}")
 
 
+def _cmd_sweep(args):
+    from cvt_fmu.executor import Executor
+
+    from .scenario import bundled_cycles
+    from .sweep import parse_values, sweep
+
+    settings = {}
+    for item in args.set or ():
+        name, sep, values = item.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"--set {item!r}: expected NAME=VALUES (a,b,c or start:stop:count)")
+        settings[name.strip()] = parse_values(values)
+    cycles = None
+    if args.cycles:
+        cycles = bundled_cycles() if args.cycles == "all" else [c.strip() for c in args.cycles.split(",") if c.strip()]
+    executor = Executor(args.executor, workers=args.workers, scheduler=args.scheduler)
+    rows = sweep(args.scenario, settings, args.output, cycles, args.mode, executor, progress=not args.quiet)
+    failed = [r for r in rows if r["status"] != "ok"]
+    print(f"{len(rows) - len(failed)} of {len(rows)} points ran  -> {Path(args.output) / 'results.csv'}")
+    for r in failed[:5]:
+        print(f"cvt-fmu sweep: point failed: {r['error']}", file=sys.stderr)
+
+
 def _cmd_size(args):
     from .scenario import load_scenario
     from .sizing import size_check
@@ -206,6 +229,21 @@ def build_parser():
     p.add_argument("--speeds", type=int, default=100, help="engine speeds of the grid (default %(default)s)")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     p.set_defaults(func=_cmd_optimal)
+
+    p = sub.add_parser("sweep", help="run the product of scenario values over cycles (local pool or Dask cluster)")
+    p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
+    p.add_argument("--set", action="append", metavar="NAME=VALUES", required=True,
+                   help="a scenario value to sweep, by dotted name: a,b,c or start:stop:count (repeatable)")
+    p.add_argument("--cycles", metavar="C1,C2|all", help="bundled cycles (default: the scenario's)")
+    p.add_argument("--mode", choices=("quasi-static", "cosim"), default="quasi-static",
+                   help="quasi-static (default: milliseconds a point) or co-simulation")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="a local process pool (default) or dask.distributed")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--workers", type=int, help="processes (default: all CPUs)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("design-controller", help="design the ratio controller (python-control) and print margins")
     p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)

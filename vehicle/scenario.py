@@ -184,9 +184,22 @@ def _number(where: str, key: str, value, lo: float, hi: float) -> float:
     return float(value)
 
 
-def load_scenario(reference: str | Path) -> Scenario:
-    """Read and check a scenario: a file, or the name of a bundled scenario."""
+def load_scenario(reference: str | Path, overrides: dict | None = None) -> Scenario:
+    """Read and check a scenario: a file, or the name of a bundled scenario. ``overrides`` set values before the
+    checks, by dotted name ('cvt.cam_gain_N_per_Nm', 'vehicle.final_drive_ratio', 'cycle')."""
     data, path = _read(_locate(str(reference), None))
+    for key, value in (overrides or {}).items():
+        section, _, name = key.rpartition(".")
+        if not section:
+            data[name] = value
+            continue
+        if section not in _TOP or section in ("name", "cycle", "base"):
+            raise ValueError(f"{key} = {value!r}: {section!r} is not a section of a scenario "
+                             f"({', '.join(sorted(k for k in _TOP if k not in ('name', 'cycle', 'base')))})")
+        table = data.setdefault(section, {})
+        if not isinstance(table, dict):
+            raise ValueError(f"{key} = {value!r}: [{section}] is not a table in {path}")
+        table[name] = value
     unknown = sorted(set(data) - _TOP)
     if unknown:
         raise ValueError(f"{path}: unknown section(s) or key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(_TOP))}")
