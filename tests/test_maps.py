@@ -50,3 +50,85 @@ def test_map_rejects_bad_axes():
         efficiency_map(PlanetaryVariator(), [10.0], [1.0], [W], [1500.0], workers=1)
     with pytest.raises(ValueError, match="input_speeds_rad_s"):
         efficiency_map(PlanetaryVariator(), [1.0], [1.0], [-W], [1500.0], workers=1)
+
+
+# ---------------------------------------------------------------------------- the operating map of a design
+@pytest.fixture(scope="module")
+def design_map():
+    """A planetary design under its cam clamping law, with torques beyond its capacity."""
+    from cvt_fmu.dynamics import Clamping, DynamicParameters
+    from cvt_fmu.maps import operating_map
+
+    p = DynamicParameters(clamping_mode=Clamping.CAM, cam_preload_N=500.0, cam_gain_N_per_Nm=40.0,
+                          normal_force_min_N=400.0, normal_force_max_N=2500.0)
+    v = PlanetaryVariator()
+    speeds, ratios, torques = np.array([0.5, 1.0, 1.5]) * W, [0.6, 1.0, 1.6], np.linspace(-20.0, 120.0, 15)
+    return v, p, operating_map(v, p, speeds, ratios, torques, cache=False)
+
+
+def test_operating_map_nodes_are_the_steady_solver_at_the_clamping_law(design_map):
+    v, p, m = design_map
+    op = steady_state(v, W, float(p.normal_force(30.0)), ideal_ratio=1.0, input_torque_Nm=30.0)
+    at = m.at_input_torque(W, 1.0, 30.0)
+    assert at["output_torque_Nm"][0] == pytest.approx(op.output_torque_Nm, rel=1e-12)
+    assert at["loss_spin_W"][0] == pytest.approx(op.power_loss.spin, rel=1e-12)
+    assert at["normal_force_N"][0] == pytest.approx(500.0 + 40.0 * 30.0)
+    assert not at["limited"][0]
+
+
+def test_operating_map_interpolates_between_nodes_within_its_stated_accuracy(design_map):
+    v, p, m = design_map
+    w, r, t = 1.23 * W, 1.27, 37.0
+    op = steady_state(v, w, float(p.normal_force(t)), ideal_ratio=r, input_torque_Nm=t)
+    at = m.at_input_torque(w, r, t)
+    # the output torque referred to the input (times the ratio) is nearly linear: 0.2 % on a coarse grid
+    assert at["output_torque_Nm"][0] == pytest.approx(op.output_torque_Nm, rel=2e-3)
+    assert at["actual_ratio"][0] == pytest.approx(op.actual_ratio, rel=1e-3)
+
+
+def test_the_output_torque_inverts_the_input_torque_and_the_capacity_bounds_it(design_map):
+    _, _, m = design_map
+    w, r = np.full(4, 1.1 * W), np.array([0.7, 1.0, 1.3, 1.5])
+    t_in = np.array([-10.0, 5.0, 40.0, 60.0])
+    fwd = m.at_input_torque(w, r, t_in)
+    back = m.at_output_torque(w, r, fwd["output_torque_Nm"])
+    np.testing.assert_allclose(back["input_torque_Nm"], t_in, rtol=1e-9, atol=1e-9)
+    assert not back["limited"].any()
+    # far beyond the capacity: flagged, at the capacity's point, never NaN
+    over = m.at_output_torque(W, 1.0, 500.0)
+    assert over["limited"][0] and np.isfinite(over["input_torque_Nm"][0])
+    assert over["input_torque_Nm"][0] < 120.0 and over["traction_safety_factor"][0] < 1.5
+    assert not m.feasible.all() and m.feasible[:, :, 1].all()  # the heaviest torques exceed it
+
+
+def test_operating_map_is_cached_by_content(tmp_path, monkeypatch):
+    from cvt_fmu import maps
+    from cvt_fmu.dynamics import DynamicParameters
+
+    monkeypatch.setenv("CVT_FMU_CACHE", str(tmp_path))
+    v, p = PlanetaryVariator(), DynamicParameters(normal_force_N=1500.0)
+    args = ([W, 2 * W], [0.8, 1.2], [0.0, 10.0])
+    first = maps.operating_map(v, p, *args, executor=maps.Executor(workers=1))
+    assert list((tmp_path / "maps").glob("operating-*.npz"))
+    maps._LOADED.clear()
+    def recompute(job):
+        raise RuntimeError("recomputed a map")
+
+    monkeypatch.setattr(maps, "_operating_row", recompute)
+    again = maps.operating_map(v, p, *args)
+    np.testing.assert_array_equal(again.values["output_torque_Nm"], first.values["output_torque_Nm"])
+    other = DynamicParameters(normal_force_N=1600.0)
+    with pytest.raises(RuntimeError, match="recomputed"):  # another design: another key
+        maps.operating_map(v, other, *args, executor=maps.Executor(workers=1))
+
+
+def test_operating_map_refuses_bad_axes_and_external_clamping():
+    from cvt_fmu.dynamics import Clamping, DynamicParameters
+    from cvt_fmu.maps import operating_map
+
+    v = PlanetaryVariator()
+    with pytest.raises(ValueError, match="increasing"):
+        operating_map(v, DynamicParameters(normal_force_N=1500.0), [W], [1.0, 1.2], [0.0, 1.0], cache=False)
+    with pytest.raises(ValueError, match="external"):
+        operating_map(v, DynamicParameters(clamping_mode=Clamping.EXTERNAL), [W, 2 * W], [1.0, 1.2], [0.0, 1.0],
+                      cache=False)

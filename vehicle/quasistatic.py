@@ -67,9 +67,10 @@ class Trace:
     engine_map: EngineMap
     wheel_energy: dict        # [J] per interval: kinetic, aero, rolling, grade
     output_speed: np.ndarray  # [rad/s] final-drive input (transmission output) mean speed per interval
-    output_torque: np.ndarray  # [N m] at the transmission output (its output disc's inertia included)
+    output_torque: np.ndarray  # [N m] at the transmission output (its output disc's inertia torque included)
     fd_loss: np.ndarray       # [J] final-drive loss per interval, with the drivetrain carrying the wheel power
     moving: np.ndarray        # bool: the car moves in the interval
+    output_inertia: np.ndarray  # [N m] the part of output_torque that accelerates the CVT's output disc
     opmap: OperatingMap | None = None  # the CVT's operating map (the traction CVT only)
 
     @property
@@ -126,6 +127,7 @@ def trace(scenario: Scenario, variant: str = "cvt", substeps: int = 1, opmap: Op
     w_out = 0.5 * (v0 + v1) / r_w * i_fd
     moving = w_out > 1e-6
     t_out = np.divide(p_fd, w_out, out=np.zeros_like(p_fd), where=moving)
+    inertia_out = np.zeros_like(t_out)
     if variant == "cvt":  # the CVT's output disc turns with the final drive
         from .study import cvt_design
 
@@ -134,10 +136,11 @@ def trace(scenario: Scenario, variant: str = "cvt", substeps: int = 1, opmap: Op
         tilts = np.linspace(*variator.tilt_range_rad, 400)
         params["tilt_rate"] = {"tilts": tilts, "ratios": np.array([variator.ideal_ratio(x) for x in tilts]),
                                "rate_rad_s": dynamic.actuator_rate_limit_rad_s}
-        t_out = t_out + params["cvt_inertias"]["output"] * (v1 - v0) / r_w * i_fd / dt
+        inertia_out = params["cvt_inertias"]["output"] * (v1 - v0) / r_w * i_fd / dt
+        t_out = t_out + inertia_out
         opmap = opmap or cvt_operating_map(scenario, executor)
     return Trace(scenario, variant, dt, fine[:-1], v0, v1, params, scenario.engine_map(), energy, w_out, t_out,
-                 np.abs(p_fd - p_wheel) * dt, moving, opmap if variant == "cvt" else None)
+                 np.abs(p_fd - p_wheel) * dt, moving, inertia_out, opmap if variant == "cvt" else None)
 
 
 def cvt_operating_map(scenario: Scenario, executor=None) -> OperatingMap:
@@ -217,12 +220,14 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
         else:
             carried_out = np.where(limited, _gear_output_torque(tr, t_c, ratio), t_out)
     eta = tr.params["chassis"]["final_drive_efficiency"]
-    carried = np.where(limited, carried_out * w_out / eta, demand)
+    fd_torque = carried_out - np.broadcast_to(col(tr.output_inertia), shape)  # at the final drive's input
+    carried = np.where(limited, fd_torque * w_out / eta, demand)
     p_in, p_out = t_c * w_in, carried_out * w_out
     t_e = t_c
     fuel = engine_fuel(tr, w_e, t_e)
     losses = (op["loss_slip_W"] + op["loss_spin_W"] + op["loss_bearing_W"]) if op and full else np.abs(p_in - p_out)
     return {"ratio": ratio, "input_speed": w_in, "input_torque": t_c, "output_torque": carried_out,
+            "final_drive_torque": fd_torque,
             "engine_speed": w_e, "engine_torque": t_e, "fuel_rate": fuel, "braking": braking,
             "clutch_open": open_, "fuel_cut": fuel == 0.0, "cvt": op, "transmission_loss": np.where(moving, losses, 0.0),
             "carried_wheel_power": carried, "moving": moving,
@@ -409,7 +414,7 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
     brakes = np.where(tr.moving, np.maximum(carried - wheel_power - released, 0.0), 0.0) * dt
     slip = pts["input_torque"] * np.maximum(w_e - w_in, 0.0) * dt * (pts["input_torque"] > 0)
     eta = tr.params["chassis"]["final_drive_efficiency"]
-    p_fd = pts["output_torque"] * tr.output_speed
+    p_fd = pts["final_drive_torque"] * tr.output_speed
     fd = np.abs(np.where(p_fd >= 0.0, p_fd * (1.0 - eta), carried * (1.0 - eta))) * dt
     op = pts["cvt"]
     cvt = {name: float(np.sum(np.where(tr.moving, op[f"loss_{name}_W"], 0.0) * dt)) for name in ("slip", "spin", "bearing")} \
