@@ -29,7 +29,7 @@ from .tables import DEFAULT_GRID, GRID_NAMES, TableGrid, variator_tables
 from .variators import Variator
 
 __all__ = ["Clamping", "DynamicParameters", "DynamicCVT", "DynamicsError", "INPUTS", "OUTPUTS",
-           "default_normal_force_N", "design_scalars", "kernel_parameters", "resolve_parameters"]
+           "clamping_table", "default_normal_force_N", "design_scalars", "kernel_parameters", "resolve_parameters"]
 
 
 class Clamping(IntEnum):
@@ -38,6 +38,7 @@ class Clamping(IntEnum):
     CONSTANT = 0  #: ``normal_force_N``
     CAM = 1  #: ``cam_preload_N`` + ``cam_gain_N_per_Nm`` |input torque|
     EXTERNAL = 2  #: the input ``normal_force_command_N``
+    SAFETY = 3  #: the force that holds ``clamping_safety_factor`` at the present tilt and torque (cvt_fmu.clamping)
 
 
 INPUTS = (
@@ -147,10 +148,14 @@ class DynamicParameters:
     clamping_mode: int = field(Clamping.CONSTANT, choices=tuple(int(c) for c in Clamping), structural=True,
                                type="Integer",
                                description="Clamping law: 0 constant normal force, 1 cam (preload + gain |input "
-                                           "torque|), 2 external input")
+                                           "torque|), 2 external input, 3 the force that holds the traction safety "
+                                           "factor clamping_safety_factor at every ratio and torque")
     normal_force_N: float | None = field(None, unit="N", min=0.0, max=1e6, min_open=True, optional=True,
                                          structural=True, description="Normal force of the input contact under "
                                                                       "constant clamping (default: the papers')")
+    clamping_safety_factor: float = field(1.3, min=1.0, max=20.0, structural=True,
+                                          description="Clamping mode 3: the traction safety factor the normal force "
+                                                      "holds (capacity at the creep limit over the demand)")
     cam_preload_N: float = field(2000.0, unit="N", min=0.0, max=1e6, description="Cam loading law: preload")
     cam_gain_N_per_Nm: float = field(60.0, unit="N/(N.m)", min=0.0, max=1e4,
                                      description="Cam loading law: normal force per N m of input torque")
@@ -187,16 +192,26 @@ class DynamicParameters:
         out["input"] += self.lumped_input_inertia_kg_m2
         return out
 
-    def normal_force(self, input_torque_Nm):
+    def normal_force(self, input_torque_Nm, tilt_angle_rad=None, variator: Variator | None = None):
         """Normal force [N] of the input contact under the clamping law, as the kernel applies it (normal_force()
-        in cvt_fmu/_kernel/dynamics.c): the constant force, or the cam's preload + gain |input torque| limited to
-        the tables' range. Vectorised over the torque [N m]. External clamping has no law of its own: ValueError."""
+        in cvt_fmu/_kernel/dynamics.c): the constant force, the cam's preload + gain |input torque|, or the force
+        that holds the safety factor at the tilt [rad] of ``variator`` (:func:`cvt_fmu.clamping.safety_force`),
+        limited to the tables' range. Vectorised over the torque [N m] (and the tilt). External clamping has no
+        law of its own: ValueError."""
         t = np.abs(np.asarray(input_torque_Nm, dtype=float))
         if self.clamping_mode == Clamping.CONSTANT:
             return np.full_like(t, self.normal_force_N)
         if self.clamping_mode == Clamping.CAM:
             return np.clip(self.cam_preload_N + self.cam_gain_N_per_Nm * t, self.normal_force_min_N,
                            self.normal_force_max_N)
+        if self.clamping_mode == Clamping.SAFETY:
+            if variator is None or tilt_angle_rad is None:
+                raise ValueError("clamping_mode = 3 needs the variator and the tilt angle to give its force")
+            from .clamping import capacity_table, safety_force
+
+            table = capacity_table(variator, self.table_forces_N, self.max_creep)
+            return safety_force(table, tilt_angle_rad, input_torque_Nm, self.clamping_safety_factor,
+                                self.normal_force_min_N, self.normal_force_max_N)[0]
         raise ValueError(f"clamping_mode = {int(self.clamping_mode)} (external) takes its normal force from the "
                          "host: no clamping law to evaluate")
 
@@ -230,7 +245,16 @@ def design_scalars(variator: Variator, p: DynamicParameters) -> dict[str, float]
             **bearing, "j_input_geometry": j["input"], "j_roller_geometry": j["roller"],
             "j_idler_geometry": j["idler"], "j_output_geometry": j["output"], "clamp_mode": int(p.clamping_mode),
             "normal_force_N": p.normal_force_N, "normal_force_min_N": p.normal_force_min_N,
-            "normal_force_max_N": p.normal_force_max_N}
+            "normal_force_max_N": p.normal_force_max_N, "clamp_safety_factor": p.clamping_safety_factor}
+
+
+def clamping_table(variator: Variator, p: DynamicParameters) -> np.ndarray:
+    """The kernel's capacity table of clamping mode 3 (:func:`cvt_fmu.clamping.flat`); empty for the other laws."""
+    if p.clamping_mode != Clamping.SAFETY:
+        return np.zeros(0)
+    from .clamping import capacity_table, flat
+
+    return flat(capacity_table(variator, p.table_forces_N, p.max_creep))
 
 
 def kernel_parameters(variator: Variator, p: DynamicParameters) -> dict[str, float]:
@@ -241,7 +265,7 @@ def kernel_parameters(variator: Variator, p: DynamicParameters) -> dict[str, flo
     for body, name in (("input", "input_disc_inertia_kg_m2"), ("roller", "roller_inertia_kg_m2"),
                        ("idler", "idler_inertia_kg_m2"), ("output", "output_disc_inertia_kg_m2")):
         out[name] = j[body] if out[name] is None else out[name]
-    for name in ("clamping_mode", "normal_force_N", "normal_force_min_N", "normal_force_max_N"):
+    for name in ("clamping_mode", "normal_force_N", "normal_force_min_N", "normal_force_max_N", "clamping_safety_factor"):
         del out[name]  # structural: design scalars
     return out | {"inertias_from_geometry": 0.0}
 
@@ -278,12 +302,13 @@ class DynamicCVT:
         self.tables, data, _ = variator_tables(variator, p.table_forces_N, grid, workers=table_workers,
                                                search_dirs=table_dirs)
         self._buffers = (_aligned(data), _array(design_scalars(variator, p), layout["design"], "design scalar"),
-                         _array(kernel_parameters(variator, p), layout["parameter"], "kernel parameter"))
+                         _array(kernel_parameters(variator, p), layout["parameter"], "kernel parameter"),
+                         clamping_table(variator, p))
         self._model = ctypes.create_string_buffer(self._lib.lib.cvt_model_size())
         self._msg = ctypes.create_string_buffer(256)
-        tables, d, k = self._buffers
+        tables, d, k, c = self._buffers
         rc = self._lib.lib.cvt_model_init(self._model, tables.ctypes.data, tables.size, d.ctypes.data_as(_DP),
-                                          k.ctypes.data_as(_DP), self._msg, 256)
+                                          k.ctypes.data_as(_DP), c.ctypes.data_as(_DP), c.size, self._msg, 256)
         if rc != 0:
             raise ValueError(f"the dynamics kernel refused the model: {self.message}")
         self.state = np.zeros(len(layout["state"]))

@@ -17,7 +17,7 @@ from typing import Any
 
 from . import __version__
 from .cache import cache_dir
-from .dynamics import DynamicCVT, design_scalars, resolve_parameters
+from .dynamics import DynamicCVT, clamping_table, design_scalars, resolve_parameters
 from .fmi.build import FmuSpec, build_fmu
 from .interface import INERTIAS, cvt_design, cvt_interface, cvt_model
 from .kernel import load_kernel
@@ -61,6 +61,7 @@ def cvt_fmu_spec(variator_name: str, values: Mapping[str, Any] | None = None, ru
                        inputs=interface.inputs, outputs=interface.outputs)
     design = load_kernel().layout["design"]
     scalars = design_scalars(variator, model.parameters)
+    clamping = clamping_table(variator, model.parameters)
     structural = frozenset(v.name for v in interface.parameters if v.structural)
     return FmuSpec(
         model_name=f"cvt-fmu {variator_name} CVT", model_identifier=MODEL_IDENTIFIERS[variator_name],
@@ -68,6 +69,7 @@ def cvt_fmu_spec(variator_name: str, values: Mapping[str, Any] | None = None, ru
                     "shaft",
         interface=starts, runtime=runtime, constants=structural if runtime == "native" else frozenset(),
         config={"cvt.tables": name, "cvt.design": [scalars[n] for n in design], "cvt.design_names": ",".join(design),
+                **({"cvt.clamping": clamping.tolist()} if clamping.size else {}),
                 "py.factory": "cvt_fmu.fmu:fmu_model", "py.options": f'{{"variator": "{variator_name}"}}'},
         resources={name: data}, packages=("cvt_fmu",) if runtime == "python" else (),
         documentation={"host": _HOST[runtime], "about": _about(variator_name, tables.variator)})

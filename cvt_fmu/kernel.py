@@ -30,7 +30,7 @@ class KernelLibrary:
         lib.cvt_layout.argtypes = [_I, _I]
         lib.cvt_layout.restype = ctypes.c_char_p
         lib.cvt_model_size.restype = _S
-        lib.cvt_model_init.argtypes = [_V, _V, _S, _P, _P, ctypes.c_char_p, _I]
+        lib.cvt_model_init.argtypes = [_V, _V, _S, _P, _P, _P, _S, ctypes.c_char_p, _I]
         lib.cvt_model_init.restype = _I
         lib.cvt_initial_state.argtypes = [_V, _P, _D, _D]
         lib.cvt_initial_state.restype = None

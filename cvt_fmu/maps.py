@@ -158,7 +158,7 @@ OPERATING_QUANTITIES = ("output_torque_Nm", "actual_ratio", "loss_slip_W", "loss
 _REFERRED = {"output_torque_Nm": 1.0, "actual_ratio": -1.0}  # exponent of the ideal ratio
 # the map's sources: the steady physics and this module (the map's cache follows their content)
 _MAP_SOURCES = ("steady.py", "traction.py", "ehl.py", "hertz.py", "variators.py", "bearings.py", "materials.py",
-                "maps.py", "dynamics.py")
+                "maps.py", "dynamics.py", "clamping.py")
 
 
 @dataclass
@@ -294,7 +294,7 @@ def _operating_row(args):
     from .steady import TractionLimitError, steady_state
 
     variator, parameters, speed, ratio, torques = args
-    forces = parameters.normal_force(torques)
+    forces = parameters.normal_force(torques, variator.tilt_angle(ratio), variator)
     row = []
     for t, fn in zip(torques, forces):
         try:
@@ -324,10 +324,11 @@ def operating_map(variator, parameters, input_speeds_rad_s, ideal_ratios, input_
             raise ValueError(f"{name} must have at least two increasing values")
     for r in ratios:
         variator.tilt_angle(r)  # validates the ratio range before any work starts
-    parameters.normal_force(0.0)  # a clamping law to evaluate
+    parameters.normal_force(0.0, variator.tilt_range_rad[0], variator)  # a clamping law to evaluate
     design = {"variator": variator.parameters(), "clamping_mode": int(parameters.clamping_mode),
               **{k: getattr(parameters, k) for k in ("normal_force_N", "cam_preload_N", "cam_gain_N_per_Nm",
-                                                     "normal_force_min_N", "normal_force_max_N", "max_creep")}}
+                                                     "normal_force_min_N", "normal_force_max_N", "max_creep",
+                                                     "clamping_safety_factor")}}
     axes = {"input_speed_rad_s": speeds.tolist(), "ideal_ratio": ratios.tolist(), "input_torque_Nm": torques.tolist()}
     code = source_hash(*_MAP_SOURCES)
     key = hashlib.sha256(json.dumps([design, axes, code], sort_keys=True, default=str).encode()).hexdigest()[:16]

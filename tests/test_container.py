@@ -30,7 +30,7 @@ def test_a_damaged_file_is_refused_in_python_and_in_c(damage, message):
     buf = np.frombuffer(data, dtype=np.uint8).copy()
     msg = ctypes.create_string_buffer(256)
     zeros = (ctypes.c_double * 64)()
-    assert lib.cvt_model_init(model, buf.ctypes.data, buf.size, zeros, zeros, msg, 256) == 1
+    assert lib.cvt_model_init(model, buf.ctypes.data, buf.size, zeros, zeros, None, 0, msg, 256) == 1
     assert msg.value.startswith(b"contact tables:")
 
 

@@ -47,5 +47,5 @@ def test_the_tables_grid_is_checked_by_the_kernel(monkeypatch):
     model = ctypes.create_string_buffer(lib.cvt_model_size())
     zeros = (ctypes.c_double * 64)(*([1.0] * 64))
     msg = ctypes.create_string_buffer(256)
-    assert lib.cvt_model_init(model, buf.ctypes.data, buf.size, zeros, zeros, msg, 256) == 1
+    assert lib.cvt_model_init(model, buf.ctypes.data, buf.size, zeros, zeros, None, 0, msg, 256) == 1
     assert b"grid layout does not match" in msg.value

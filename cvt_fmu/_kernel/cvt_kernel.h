@@ -41,7 +41,7 @@
 #define CVT_DESIGN(X) \
     X(n_rollers) X(out_sign) X(roller_bearing_kind) X(rb_c0) X(rb_x) X(rb_b) X(rb_c1) X(ib_c0) X(ib_x) X(ib_b) \
     X(j_input_geometry) X(j_roller_geometry) X(j_idler_geometry) X(j_output_geometry) X(clamp_mode) \
-    X(normal_force_N) X(normal_force_min_N) X(normal_force_max_N)
+    X(normal_force_N) X(normal_force_min_N) X(normal_force_max_N) X(clamp_safety_factor)
 
 /* block "tables.grid" of a tables container (cvt_fmu/tables.py): how to read its contact tables */
 #define CVT_GRID(X) \
@@ -76,10 +76,12 @@ typedef struct CvtModel CvtModel;
 const char *cvt_layout(int kind, int i);
 /* sizeof(CvtModel): the caller allocates the model */
 size_t cvt_model_size(void);
-/* build a model from a tables container (kept alive by the caller), the design scalars and the parameters;
-   0 or an error code with a message */
+/* build a model from a tables container (kept alive by the caller), the design scalars, the parameters and, for
+   clamping mode 3, the capacity table (kept alive too; NULL and 0 otherwise): n_clamping doubles laid out as
+   [n_tilts, n_forces, tilts [rad] (n_tilts), forces [N] (n_forces), forward and reverse capacity [N m]
+   (n_tilts x n_forces each, tilt-major)] (cvt_fmu/clamping.py); 0 or an error code with a message */
 int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *design, const double *parameters,
-                   char *msg, int len);
+                   const double *clamping, size_t n_clamping, char *msg, int len);
 /* consistent initial state: rolling without creep at the input speed and the ideal ratio (saturated to the range) */
 void cvt_initial_state(const CvtModel *m, double *state, double input_speed, double ideal_ratio);
 /* advance by dt (0: outputs only); 0, or an error code with a message and the state unchanged */

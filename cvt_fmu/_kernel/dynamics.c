@@ -61,8 +61,11 @@ struct CvtModel {
     double rb_c0, rb_x, rb_b, rb_c1;    /* Palmgren: T = c0 (b|w|)^x if b|w| >= 2000 else 160 c0, + c1 |P| */
     double ib_c0, ib_x, ib_b;           /* idler (sun) bearing, Palmgren, no load */
     double w_eps;               /* speed [rad/s] below which bearing friction is smoothed to zero */
-    int clamp_mode;             /* 0 constant, 1 cam (preload + gain |T_in|), 2 external input */
+    int clamp_mode;             /* 0 constant, 1 cam (preload + gain |T_in|), 2 external input, 3 safety factor */
     double fn_const, fn_preload, fn_gain, fn_min, fn_max;
+    double clamp_sf;            /* mode 3: the safety factor held, on the capacity table below */
+    int cl_nt, cl_nf;           /* mode 3: tilts and forces of the capacity table */
+    const double *cl_tilt, *cl_force, *cl_fwd, *cl_rev;
     double act_tau, act_rate;   /* tilt actuator time constant [s] and rate limit [rad/s] */
     double max_creep;
     double max_step;            /* largest internal step [s] */
@@ -233,12 +236,30 @@ static double tilt_for_ratio(const CvtModel *m, double r, int *saturated) {
 }
 
 /* normal force of the input contact from the clamping law, limited to the tables' range (*limited set when it was) */
-static double normal_force(const CvtModel *m, const double *in, int *limited) {
+/* clamping mode 3 (cvt_fmu/clamping.py, safety_force): the force whose capacity at the tilt is clamp_sf |T_in| */
+static double safety_force(const CvtModel *m, double tilt, double torque) {
+    const double *cap = torque >= 0.0 ? m->cl_fwd : m->cl_rev;
+    double a, need = m->clamp_sf * fabs(torque), c0, c1;
+    int k = 0, j = 0, nf = m->cl_nf;
+    while (k < m->cl_nt - 2 && m->cl_tilt[k + 1] <= tilt) k++;
+    a = (tilt - m->cl_tilt[k]) / (m->cl_tilt[k + 1] - m->cl_tilt[k]);
+    a = a < 0.0 ? 0.0 : a > 1.0 ? 1.0 : a;
+#define CAP(jj) ((1.0 - a) * cap[k * nf + (jj)] + a * cap[(k + 1) * nf + (jj)])
+    while (j < nf - 2 && CAP(j + 1) < need) j++;
+    c0 = CAP(j);
+    c1 = CAP(j + 1);
+#undef CAP
+    return exp(log(m->cl_force[j]) + (need - c0) / (c1 - c0) * (log(m->cl_force[j + 1]) - log(m->cl_force[j])));
+}
+
+static double normal_force(const CvtModel *m, const double *in, double tilt, int *limited) {
     double fn = m->clamp_mode == 0 ? m->fn_const
-              : m->clamp_mode == 1 ? m->fn_preload + m->fn_gain * fabs(in[IN_input_torque_Nm]) : in[IN_normal_force_command_N];
+              : m->clamp_mode == 1 ? m->fn_preload + m->fn_gain * fabs(in[IN_input_torque_Nm])
+              : m->clamp_mode == 2 ? in[IN_normal_force_command_N] : safety_force(m, tilt, in[IN_input_torque_Nm]);
     *limited = 0;
     if (m->clamp_mode != 0) {
-        if (fn < m->fn_min) { fn = m->fn_min; *limited = 1; }
+        /* mode 3 below the range clamps harder than it must (the safety factor only rises): not flagged */
+        if (fn < m->fn_min) { fn = m->fn_min; *limited = m->clamp_mode != 3; }
         if (fn > m->fn_max) { fn = m->fn_max; *limited = 1; }
     }
     return fn;
@@ -377,7 +398,7 @@ static void prepare(const CvtModel *m, const double *state, const double *in, do
     double t;
     st->tilt = tilt;
     st->h = h;
-    st->fn = normal_force(m, in, &st->fn_limited);
+    st->fn = normal_force(m, in, tilt, &st->fn_limited);
     st->log_fn = log10(st->fn);
     st->torque_in = in[IN_input_torque_Nm];
     st->w_load = in[IN_load_speed_rad_s];
@@ -714,8 +735,41 @@ static int set_parameters(CvtModel *m, const double *d, const double *p, char *m
     return 0;
 }
 
+/* the capacity table of clamping mode 3: sizes, increasing tilts and forces, finite positive capacities */
+static int capacity_table(CvtModel *m, const double *c, size_t n, char *msg, int len) {
+    size_t i, nt, nf;
+    if (c == NULL || n < 2 || !whole(c[0], 2, 1000) || !whole(c[1], 2, 1000)
+        || n != 2 + (size_t)c[0] + (size_t)c[1] + 2 * (size_t)c[0] * (size_t)c[1]) {
+        snprintf(msg, len, "clamping_mode 3 needs the design's capacity table (absent or malformed)");
+        return 1;
+    }
+    nt = (size_t)c[0];
+    nf = (size_t)c[1];
+    for (i = 2; i < n; i++)
+        if (!isfinite(c[i])) { snprintf(msg, len, "the capacity table holds a non-finite value"); return 1; }
+    for (i = 1; i < nt; i++)
+        if (!(c[2 + i] > c[1 + i])) { snprintf(msg, len, "the capacity table's tilts must increase"); return 1; }
+    for (i = 0; i < nf; i++)
+        if (!(c[2 + nt + i] > (i ? c[1 + nt + i] : 0.0))) {
+            snprintf(msg, len, "the capacity table's forces must be positive and increase");
+            return 1;
+        }
+    for (i = 2 + nt + nf; i < n; i++)  /* positive, and rising with the force at every tilt */
+        if (!(c[i] > 0.0) || ((i - 2 - nt - nf) % nf != 0 && !(c[i] > c[i - 1]))) {
+            snprintf(msg, len, "the capacity table's capacities must be positive and rise with the force");
+            return 1;
+        }
+    m->cl_nt = (int)nt;
+    m->cl_nf = (int)nf;
+    m->cl_tilt = c + 2;
+    m->cl_force = c + 2 + nt;
+    m->cl_fwd = c + 2 + nt + nf;
+    m->cl_rev = c + 2 + nt + nf + nt * nf;
+    return 0;
+}
+
 int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d, const double *parameters,
-                   char *msg, int len) {
+                   const double *clamping, size_t n_clamping, char *msg, int len) {
     CvtbFile f;
     const double *tilts, *grid;
     size_t ng;
@@ -746,7 +800,7 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
         snprintf(msg, len, "the tables' grid is out of range");
         return 1;
     }
-    if (!whole(d[DES_clamp_mode], 0, 2) || !whole(d[DES_roller_bearing_kind], 0, 1) || !(d[DES_n_rollers] >= 1)
+    if (!whole(d[DES_clamp_mode], 0, 3) || !whole(d[DES_roller_bearing_kind], 0, 1) || !(d[DES_n_rollers] >= 1)
         || !(d[DES_normal_force_min_N] > 0) || !(d[DES_normal_force_max_N] >= d[DES_normal_force_min_N])
         || !(d[DES_normal_force_N] > 0)) {
         snprintf(msg, len, "design scalars out of range");
@@ -814,6 +868,8 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
     m->fn_const = d[DES_normal_force_N];
     m->fn_min = d[DES_normal_force_min_N];
     m->fn_max = d[DES_normal_force_max_N];
+    m->clamp_sf = d[DES_clamp_safety_factor];
+    if (m->clamp_mode == 3 && capacity_table(m, clamping, n_clamping, msg, len) != 0) return 1;
     return set_parameters(m, d, parameters, msg, len);
 }
 

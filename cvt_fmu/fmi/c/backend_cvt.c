@@ -17,6 +17,8 @@ typedef struct {
     void *tables;
     size_t tables_size;
     const double *design;
+    const double *clamping;  /* the capacity table of clamping mode 3 (config block cvt.clamping), or NULL */
+    size_t clamping_size;
     int parameter[CVT_N_PARAMETER], input[CVT_N_INPUT], output[CVT_N_OUTPUT], speed, ratio;
     CvtModel *model;
     double state[CVT_N_STATE], inputs[CVT_N_INPUT], outputs[CVT_N_OUTPUT];
@@ -68,6 +70,7 @@ static int cvt_create(Instance *inst, char *msg, size_t len) {
         snprintf(msg, len, "the FMU's design scalars do not match this kernel (built by another version)");
         return 1;
     }
+    d->clamping = (const double *)cvtb_find(&inst->config, "cvt.clamping", CVTB_FLOAT64, &d->clamping_size);
     tables = (const char *)cvtb_find(&inst->config, "cvt.tables", CVTB_BYTES, &n);
     if (tables == NULL || n == 0 || n >= sizeof(path)) { snprintf(msg, len, "the FMU names no contact tables"); return 1; }
     memcpy(path, tables, n);
@@ -87,7 +90,8 @@ static int cvt_initialize(Instance *inst, char *msg, size_t len) {
     double p[CVT_N_PARAMETER];
     int i;
     for (i = 0; i < CVT_N_PARAMETER; i++) p[i] = inst->values[d->parameter[i]];
-    if (cvt_model_init(d->model, d->tables, d->tables_size, d->design, p, msg, (int)len) != 0) return 1;
+    if (cvt_model_init(d->model, d->tables, d->tables_size, d->design, p, d->clamping,
+                       d->clamping ? d->clamping_size : 0, msg, (int)len) != 0) return 1;
     cvt_initial_state(d->model, d->state, inst->values[d->speed], inst->values[d->ratio]);
     for (i = 0; i < CVT_N_INPUT; i++) d->inputs[i] = inst->values[d->input[i]];
     if (cvt_step(d->model, d->state, d->inputs, 0.0, d->outputs, msg, (int)len) != 0) return 1;
