@@ -41,7 +41,7 @@ from cvt_fmu.schema import Input, Interface, Output, Parameter
 from .component import Component
 from .engine import RPM, EngineMap, interp
 
-__all__ = ["RatioController", "ControllerDesign", "design_ratio_controller", "plant"]
+__all__ = ["RatioController", "ControllerDesign", "LoopPoint", "design_ratio_controller", "excitation", "plant"]
 
 
 def plant(engine_inertia_kg_m2, damper_stiffness_Nm_per_rad, damper_damping_Nms_per_rad, actuator_time_constant_s,
@@ -55,9 +55,25 @@ def plant(engine_inertia_kg_m2, damper_stiffness_Nm_per_rad, damper_damping_Nms_
     return actuator * engine
 
 
+@dataclass(frozen=True)
+class LoopPoint:
+    """The loop at one operating point (the engine's torque-speed slope), continuous or as the co-simulation runs
+    it (discrete): margins, gain crossover [rad/s], phase crossover [rad/s] (inf: none), the peak of the
+    sensitivity |1 / (1 + L)| (Ms) and the closed loop's bandwidth [rad/s]."""
+
+    torque_slope_Nms_per_rad: float
+    form: str
+    phase_margin_deg: float
+    gain_margin_dB: float
+    crossover_rad_s: float
+    phase_crossover_rad_s: float
+    sensitivity_peak: float
+    bandwidth_rad_s: float
+
+
 @dataclass
 class ControllerDesign:
-    """Result of :func:`design_ratio_controller`; ``report()`` prints it."""
+    """Result of :func:`design_ratio_controller`; ``report()`` prints it, ``loop()`` rebuilds a loop."""
 
     kp: float
     ki_per_s: float
@@ -70,6 +86,20 @@ class ControllerDesign:
     targets: dict
     torque_slopes: tuple
     plant_parameters: dict = field(default_factory=dict)
+    points: tuple = ()  # LoopPoint of every slope, continuous and discrete
+
+    def loop(self, torque_slope_Nms_per_rad, discrete=False):
+        """The loop transfer function L (python-control) at an engine torque-speed slope: the PI times the plant,
+        or as the co-simulation runs it (Tustin PI, zero-order-hold plant, one step of delay)."""
+        return _loops(self.kp, self.ki_per_s, self.plant_parameters, self.sample_time_s, torque_slope_Nms_per_rad)[
+            1 if discrete else 0]
+
+    def pi(self, discrete=False):
+        """The PI controller C (python-control), continuous or discretised (Tustin, the co-simulation's step)."""
+        import control
+
+        c = control.tf([self.kp, self.ki_per_s], [1.0, 0.0])
+        return control.sample_system(c, self.sample_time_s, method="tustin") if discrete else c
 
     @property
     def meets_targets(self):
@@ -92,6 +122,43 @@ class ControllerDesign:
             f"  discrete (Tustin, dt = {self.sample_time_s:g} s): A = {a:.6g}, B = {b:.6g}, C = {c:.6g}, D = {d:.6g}",
             f"  targets met: {self.meets_targets}",
         ])
+
+
+def excitation(t, amplitude, base_frequency_rad_s, harmonics):
+    """Schroeder multisine a sum_k cos(k w0 t + phi_k), k = 1 .. n, phi_k = -pi k (k - 1) / n (a low crest
+    factor): the ratio controller's identification signal, at times ``t`` [s] (array or float)."""
+    k = np.arange(1, int(harmonics) + 1)
+    phases = -np.pi * k * (k - 1) / int(harmonics)
+    t = np.asarray(t, float)
+    return amplitude * np.sum(np.cos(np.multiply.outer(t, k * base_frequency_rad_s) + phases), axis=-1)
+
+
+def _loops(kp, ki, plant_parameters, sample_time_s, slope):
+    """(continuous, discrete) loops of the PI kp + ki / s on the plant at a torque slope."""
+    import control
+
+    args = tuple(plant_parameters[k] for k in ("J_e", "k_damper", "d_damper", "tau_actuator"))
+    pi = control.tf([kp, ki], [1.0, 0.0])
+    pi_d = control.sample_system(pi, sample_time_s, method="tustin")
+    delay = control.tf([1.0], [1.0, 0.0], sample_time_s)
+    return (pi * plant(*args, slope),
+            pi_d * control.sample_system(plant(*args, slope), sample_time_s, method="zoh") * delay)
+
+
+def _loop_point(loop, slope, form):
+    """The margins, crossovers, sensitivity peak and bandwidth of a loop."""
+    import control
+
+    # discrete loops by their frequency response (python-control's polynomial method is ill-conditioned for them
+    # at this sample time)
+    gm, pm, _, w_phase, w_gain, _ = control.stability_margins(loop, method="frd" if loop.isdtime(strict=True)
+                                                              else "best")
+    top = math.pi / loop.dt if loop.isdtime(strict=True) else 1e3
+    w = np.geomspace(1e-3, 0.999 * top, 4000)
+    response = loop(np.exp(1j * w * loop.dt) if loop.isdtime(strict=True) else 1j * w)
+    return LoopPoint(float(slope), form, float(pm), 20 * math.log10(gm) if math.isfinite(gm) else math.inf,
+                     float(w_gain), float(w_phase) if math.isfinite(w_phase) else math.inf,
+                     float(np.max(np.abs(1.0 / (1.0 + response)))), _bandwidth(control.feedback(loop, 1)))
 
 
 def _bandwidth(closed_loop):
@@ -124,25 +191,19 @@ def design_ratio_controller(engine_map, sample_time_s, *, engine_inertia_kg_m2=0
     ki = 1.0 / abs(control.evalfr(shape * nominal, 1j * crossover_rad_s))
     kp = ki / wz
     pi = ki * shape
-    # the loop as the co-simulation runs it: Tustin PI, zero-order-hold plant, one step of delay (the controller
-    # FMU's command reaches the CVT at the next communication point)
     pi_d = control.sample_system(pi, sample_time_s, method="tustin")
-    delay = control.tf([1.0], [1.0, 0.0], sample_time_s)
-    pms, gms, bws = [], [], []
+    plant_parameters = dict(zip(("J_e", "k_damper", "d_damper", "tau_actuator"), args))
+    points = []
     for slope in slopes:
-        for loop in (pi * plant(*args, slope),
-                     pi_d * control.sample_system(plant(*args, slope), sample_time_s, method="zoh") * delay):
-            # discrete loops by their frequency response (python-control's polynomial method is ill-conditioned
-            # for them at this sample time)
-            gm, pm, *_ = control.stability_margins(loop, method="frd" if loop.isdtime(strict=True) else "best")
-            pms.append(pm)
-            gms.append(20 * math.log10(gm) if math.isfinite(gm) else math.inf)
-            bws.append(_bandwidth(control.feedback(loop, 1)))
+        for loop, form in zip(_loops(kp, ki, plant_parameters, sample_time_s, slope), ("continuous", "discrete")):
+            points.append(_loop_point(loop, slope, form))
     a, b, c, d = (float(np.squeeze(m)) for m in control.ssdata(control.ss(pi_d)))
-    return ControllerDesign(kp, ki, crossover_rad_s, min(pms), min(gms), min(bws), sample_time_s, (a, b, c, d),
+    return ControllerDesign(kp, ki, crossover_rad_s, min(p.phase_margin_deg for p in points),
+                            min(p.gain_margin_dB for p in points), min(p.bandwidth_rad_s for p in points),
+                            sample_time_s, (a, b, c, d),
                             {"phase_margin_min_deg": phase_margin_min_deg, "gain_margin_min_dB": gain_margin_min_dB,
                              "bandwidth_min_rad_s": bandwidth_min_rad_s, "bandwidth_max_rad_s": bandwidth_max_rad_s},
-                            slopes, dict(zip(("J_e", "k_damper", "d_damper", "tau_actuator"), args)))
+                            slopes, plant_parameters, tuple(points))
 
 
 class RatioController(Component):
@@ -174,6 +235,12 @@ class RatioController(Component):
                       max=100.0),
             Parameter("displacement_L", 1.9, "L", "Engine displacement for its closed-throttle torque", min=0.0,
                       max=20.0, min_open=True),
+            Parameter("excitation_amplitude", 0.0, "1", "Amplitude of every harmonic of a Schroeder multisine added "
+                      "to the PI's relative ratio cut u, for plant identification (0: none)", min=0.0, max=0.2),
+            Parameter("excitation_frequency_rad_s", 0.5, "rad/s", "Base frequency of the excitation multisine",
+                      min=0.0, max=100.0, min_open=True),
+            Parameter("excitation_harmonics", 0, "1", "Number of harmonics k = 1 .. n of the excitation multisine",
+                      min=0, max=2000),
         ),
         inputs=(
             Input("accelerator_pedal", 0.0, "1", "Accelerator pedal, 0 to 1 (the driver's power demand; clipped)",
@@ -211,7 +278,7 @@ class RatioController(Component):
         self.powers, self.opt_speeds = list(powers), list(np.clip(speeds, self.w_min, self.w_max))
         grid = np.linspace(self.w_min, self.w_max, 200)
         self.max_power = float(max(w * self.map.full_load_torque(w) for w in grid))
-        self.x = {"z": 0.0, "target": self.w_min}
+        self.x = {"z": 0.0, "target": self.w_min, "t": 0.0}
         self._evaluate(0.0)
 
     def _evaluate(self, dt):
@@ -228,11 +295,15 @@ class RatioController(Component):
         throttle = min(max((power / max(w_e, self.w_min * 0.5) - t_ct) / span, 0.0), 1.0) if pedal > 0 else 0.0
         err = (target - w_e) / target
         u = p["controller_c"] * x["z"] + p["controller_d"] * err
+        if p["excitation_amplitude"] > 0.0 and p["excitation_harmonics"] > 0:
+            u += float(excitation(x["t"] + dt, p["excitation_amplitude"], p["excitation_frequency_rad_s"],
+                                  p["excitation_harmonics"]))
         r_cmd = w_out / target * (1.0 - u)
         saturated = (r_cmd <= p["ratio_min"] and err > 0) or (r_cmd >= p["ratio_max"] and err < 0)
         if dt > 0 and not saturated:  # conditional integration
             x["z"] = p["controller_a"] * x["z"] + p["controller_b"] * err
         x["target"] = target
+        x["t"] += dt
         self.outputs.update(ratio_command=min(max(r_cmd, p["ratio_min"]), p["ratio_max"]), throttle=throttle,
                             target_engine_speed_rad_s=target, requested_power_W=power, speed_error=err)
 
