@@ -4,6 +4,7 @@ the code and of the data they carry."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import html
 import json
@@ -16,6 +17,7 @@ from cvt_fmu import csources
 from cvt_fmu.cache import cache_dir
 from cvt_fmu.fmi.build import FmuSpec, build_fmu
 from cvt_fmu.fmu import cvt_fmu_spec
+from cvt_fmu.schema import Interface
 
 from .chassis import Chassis
 from .clutch import Clutch
@@ -41,20 +43,28 @@ _HOST = ("<p>A Python 3.11 interpreter with numpy: the host's, when it runs in P
          "overrides the path). Linux x86-64. Everything else is in resources/.</p>")
 
 
-def component_spec(kind: str, engine_map: tuple = (), cycles: tuple = ()) -> FmuSpec:
+def component_spec(kind: str, engine_map: tuple = (), cycles: tuple = (), values: dict | None = None,
+                   about: str = "") -> FmuSpec:
     """The FMU of a powertrain component; ``engine_map`` (BSFC and full-load CSV) for the engine and the controller,
-    ``cycles`` (CSV files) for the driver."""
+    ``cycles`` (CSV files) for the driver; ``values``: parameter start values it carries (checked against their
+    ranges), ``about``: HTML its documentation page adds."""
     if kind not in COMPONENTS:
         raise ValueError(f"component = {kind!r} is not one of {', '.join(COMPONENTS)}")
     cls, identifier = COMPONENTS[kind]
+    interface = cls.interface
+    if values:
+        interface.resolve(values)  # names and ranges
+        interface = Interface(parameters=tuple(dataclasses.replace(v, start=values.get(v.name, v.start))
+                                               for v in interface.parameters),
+                              inputs=interface.inputs, outputs=interface.outputs)
     resources = {}
     if kind in ("engine", "controller"):
         resources.update({f"engine_map/{name}": Path(f) for name, f in zip(ENGINE_MAP_FILES, engine_map)})
     if kind == "driver":
         resources.update({f"cycles/{Path(f).name}": Path(f) for f in cycles})
-    about = f"<pre>{html.escape(sys.modules[cls.__module__].__doc__ or '')}</pre>"
+    about = about + f"<pre>{html.escape(sys.modules[cls.__module__].__doc__ or '')}</pre>"
     return FmuSpec(model_name=f"cvt-fmu {kind}", model_identifier=identifier, description=cls.description,
-                   interface=cls.interface, runtime="python",
+                   interface=interface, runtime="python",
                    config={"py.factory": f"{cls.__module__}:{cls.__name__}.from_fmu"}, resources=resources,
                    packages=("cvt_fmu", "vehicle"), documentation={"about": about, "host": _HOST})
 

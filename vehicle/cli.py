@@ -37,6 +37,13 @@ def _design(args):
 
 
 def _cmd_build_fmu(args):
+    if args.controller:
+        if args.variator or args.scenario or args.set:
+            raise ValueError("--controller builds the ratio controller: --variator, --scenario and --set are the CVT's")
+        from .tuning import build_controller_fmu
+
+        print(build_controller_fmu(args.controller, args.output))
+        return
     from cvt_fmu.fmu import build_cvt_fmu
 
     print(build_cvt_fmu(args.output, *_design(args), args.runtime, tuple(args.platform) if args.platform else None))
@@ -101,10 +108,67 @@ def _cmd_design_controller(args):
     from .scenario import load_scenario
     from .study import controller_design
 
-    design = controller_design(load_scenario(args.scenario))
+    scenario = load_scenario(args.scenario)
+    design = controller_design(scenario)
     print(design.report())
+    if args.output:
+        from .tuning import POWER_POINTS, design_report, identify_plant, plot_identification
+
+        out = Path(args.output)
+        doc = design_report(scenario, out)
+        if args.identify:
+            plants = [identify_plant(scenario, point) for point in POWER_POINTS]
+            pp = design.plant_parameters
+            resonance = (pp["k_damper"] / pp["J_e"]) ** 0.5
+            plot_identification(plants, out / "identification.png", design.crossover_rad_s, resonance)
+            doc["identification"] = {}
+            for p in plants:
+                at = {name: dict(zip(("gain_error_dB", "phase_error_deg", "at_rad_s"), p.errors_at(w)))
+                      for name, w in (("crossover", design.crossover_rad_s), ("damper_resonance", resonance))}
+                doc["identification"][p.point] = {"operating_point": p.operating, **at}
+                print(f"plant at the {p.point} point ({p.operating['power_W'] / 1e3:.0f} kW): design minus measured "
+                      + ", ".join(f"{n.replace('_', ' ')} {v['gain_error_dB']:+.2f} dB {v['phase_error_deg']:+.1f} deg"
+                                  for n, v in at.items()))
+            (out / "design.json").write_text(json.dumps(doc, indent=2, default=str))
+        print(f"  -> {out}")
     if not design.meets_targets:
         raise ValueError("the design does not meet its targets (see above)")
+
+
+def _cmd_tune(args):
+    from cvt_fmu.executor import Executor
+
+    from .scenario import bundled_cycles
+    from .sweep import parse_values
+    from .tuning import tune
+
+    settings = {}
+    for item in args.set or ():
+        name, sep, values = item.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"--set {item!r}: expected controller.NAME=VALUES (a,b,c or start:stop:count)")
+        settings[name.strip()] = parse_values(values)
+    weights = {}
+    for item in (args.weights or "").split(","):
+        if item.strip():
+            name, _, value = item.partition("=")
+            weights[name.strip()] = float(value)
+    cycles = None
+    if args.cycles:
+        cycles = bundled_cycles() if args.cycles == "all" else [c.strip() for c in args.cycles.split(",") if c.strip()]
+    executor = Executor(args.executor, workers=args.workers, scheduler=args.scheduler)
+    designs = tune(args.scenario, settings, args.output, cycles, executor, args.search, args.trials, weights,
+                   progress=not args.quiet)
+    ok = [d for d in designs if d["status"] == "ok"]
+    for d in designs:
+        if d["status"] == "rejected":
+            print(f"rejected: {', '.join(f'{k}={d[k]}' for k in settings)}: {d['rejected_because']}")
+    if ok:
+        best = min(ok, key=lambda d: d["cost"])
+        print(f"{len(ok)} of {len(designs)} designs ran; lowest cost: "
+              + ", ".join(f"{k}={best[k]:.4g}" for k in settings)
+              + f" ({best['fuel_L_per_100km']:.3f} L/100 km, tracking {100 * best['engine_speed_tracking_rms']:.2f} %)"
+              + f"  -> {Path(args.output) / 'designs.csv'}")
 
 
 def _cmd_optimal(args):
@@ -190,7 +254,9 @@ def build_parser():
     add_subcommands(sub)
     scenario_help = "a scenario file, or the name of a bundled one (cvt-fmu scenarios)"
 
-    p = sub.add_parser("build-fmu", help="build the dynamic CVT as an FMI 2.0 co-simulation FMU")
+    p = sub.add_parser("build-fmu", help="build the dynamic CVT (or, with --controller, the ratio controller) as an "
+                       "FMI 2.0 co-simulation FMU")
+    p.add_argument("--controller", metavar="SCENARIO", help=f"the ratio controller designed for {scenario_help}")
     p.add_argument("--variator", choices=tuple(VARIATORS), help="the variator (default: the scenario's)")
     p.add_argument("--scenario", metavar="SCENARIO", help=f"take the variator and the [cvt] parameters from {scenario_help}")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
@@ -245,8 +311,29 @@ def build_parser():
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     p.set_defaults(func=_cmd_sweep)
 
+    p = sub.add_parser("tune", help="design, check and co-simulate ratio-controller designs over cycles (a grid or "
+                       "an Optuna search)")
+    p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
+    p.add_argument("--set", action="append", metavar="controller.NAME=VALUES", required=True,
+                   help="a controller target or parameter to vary: a,b,c or start:stop:count (repeatable)")
+    p.add_argument("--cycles", metavar="C1,C2|all", help="bundled cycles (default: the scenario's)")
+    p.add_argument("--search", choices=("grid", "optuna"), default="grid", help="every combination (default) or an "
+                   "Optuna study within the ranges")
+    p.add_argument("--trials", type=int, default=20, help="designs an Optuna study tries (default %(default)s)")
+    p.add_argument("--weights", metavar="fuel=W,tracking=W", help="the cost: W_fuel L/100 km + W_tracking tracking "
+                   "RMS %% (default 1 and 1)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--workers", type=int, help="processes (default: all CPUs)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.set_defaults(func=_cmd_tune)
+
     p = sub.add_parser("design-controller", help="design the ratio controller (python-control) and print margins")
     p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
+    p.add_argument("-o", "--output", metavar="DIR", help="write design.json and the Bode, Nyquist and response plots")
+    p.add_argument("--identify", action="store_true", help="also identify the plant on the co-simulated powertrain "
+                   "at three points of the operating line and plot it over the design plant (with -o)")
     p.set_defaults(func=_cmd_design_controller)
 
     p = sub.add_parser("size", help="traction safety factor of the scenario's CVT at the engine's full load")

@@ -23,7 +23,8 @@ above it so that the loop gain stays small at the resonance (gain margin). It is
 gain-margin and bandwidth targets at the extreme torque-speed slopes the engine presents: -T/w along the optimal
 line (constant power) and the full-load curve's slope, both for the continuous loop and for the loop the
 co-simulation runs (the PI discretised with ``control.sample_system``, Tustin, at the communication step; the
-plant held by a zero-order hold; one step of delay between the controller FMU and the CVT); the worst of all
+plant held by a zero-order hold; one step of delay between the controller FMU and the CVT, and one more in the
+Jacobi coupling of the CVT and the clutch, measured by identifying the co-simulated powertrain); the worst of all
 is reported.
 """
 
@@ -41,7 +42,8 @@ from cvt_fmu.schema import Input, Interface, Output, Parameter
 from .component import Component
 from .engine import RPM, EngineMap, interp
 
-__all__ = ["RatioController", "ControllerDesign", "LoopPoint", "design_ratio_controller", "excitation", "plant"]
+__all__ = ["RatioController", "ControllerDesign", "LoopPoint", "cosimulated_plant", "design_ratio_controller",
+           "excitation", "plant"]
 
 
 def plant(engine_inertia_kg_m2, damper_stiffness_Nm_per_rad, damper_damping_Nms_per_rad, actuator_time_constant_s,
@@ -133,16 +135,28 @@ def excitation(t, amplitude, base_frequency_rad_s, harmonics):
     return amplitude * np.sum(np.cos(np.multiply.outer(t, k * base_frequency_rad_s) + phases), axis=-1)
 
 
+def cosimulated_plant(plant_parameters, sample_time_s, slope):
+    """The plant as the co-simulation presents it to the controller FMU: held over each communication step (zero-
+    order hold) and one step late (the Jacobi coupling of the CVT and the clutch: the engine speed the controller
+    reads follows the ratio a step after the CVT applies it; measured on the co-simulated powertrain,
+    vehicle/tuning.py, docs/controller.md)."""
+    import control
+
+    args = tuple(plant_parameters[k] for k in ("J_e", "k_damper", "d_damper", "tau_actuator"))
+    delay = control.tf([1.0], [1.0, 0.0], sample_time_s)
+    return control.sample_system(plant(*args, slope), sample_time_s, method="zoh") * delay
+
+
 def _loops(kp, ki, plant_parameters, sample_time_s, slope):
-    """(continuous, discrete) loops of the PI kp + ki / s on the plant at a torque slope."""
+    """(continuous, discrete) loops of the PI kp + ki / s on the plant at a torque slope; the discrete one as the
+    co-simulation runs it: Tustin PI, one step of delay of the controller FMU, the co-simulated plant."""
     import control
 
     args = tuple(plant_parameters[k] for k in ("J_e", "k_damper", "d_damper", "tau_actuator"))
     pi = control.tf([kp, ki], [1.0, 0.0])
     pi_d = control.sample_system(pi, sample_time_s, method="tustin")
     delay = control.tf([1.0], [1.0, 0.0], sample_time_s)
-    return (pi * plant(*args, slope),
-            pi_d * control.sample_system(plant(*args, slope), sample_time_s, method="zoh") * delay)
+    return pi * plant(*args, slope), pi_d * delay * cosimulated_plant(plant_parameters, sample_time_s, slope)
 
 
 def _loop_point(loop, slope, form):

@@ -26,10 +26,12 @@ from cvt_fmu.executor import Executor
 
 from .scenario import Scenario, bundled_cycles, load_scenario
 
-__all__ = ["parse_values", "sweep", "COLUMNS"]
+__all__ = ["parse_values", "sweep", "run_points", "COLUMNS", "CONTROL_COLUMNS"]
 
 COLUMNS = ("cycle", "fuel_L_per_100km", "co2_g_per_km", "cvt_mean_efficiency", "cvt_min_traction_safety_factor",
            "traction_limit_time_s", "status", "error")
+# what a co-simulated point adds: how the ratio controller did (vehicle/tuning.py ranks designs by them)
+CONTROL_COLUMNS = ("engine_speed_tracking_rms", "ratio_activity", "peak_jerk_m_s3", "time_outside_tolerance_s")
 
 
 def parse_values(text: str) -> list:
@@ -77,15 +79,24 @@ def _run_point(job):
 
         s = quasi_static(scenario, "cvt", opmap=opmap, executor=Executor(workers=1)).summary
         limited = s["quasi_static"]["traction_limited"]["time_s"]
+        extra = {}
     else:
         from .study import run_variant, summarise
 
-        s = summarise(scenario, "cvt", run_variant(scenario, "cvt"))
+        result = run_variant(scenario, "cvt")
+        s = summarise(scenario, "cvt", result)
         limited = None
+        dt = scenario.record_interval_s
+        v = result["chassis.speed_kmh"] / 3.6
+        jerk = np.diff(v, n=2) / dt**2
+        extra = {"engine_speed_tracking_rms": s["ratio_control"]["rms"],
+                 "ratio_activity": float(np.sum(np.abs(np.diff(result["transmission.actual_ratio"])))),
+                 "peak_jerk_m_s3": float(np.max(np.abs(jerk))) if jerk.size else 0.0,
+                 "time_outside_tolerance_s": s["speed_tolerance"]["time_outside_s"]}
     return {"fuel_L_per_100km": s["fuel_L_per_100km"], "co2_g_per_km": s["co2_g_per_km"],
             "cvt_mean_efficiency": s["cvt_mean_efficiency"],
             "cvt_min_traction_safety_factor": s["cvt_min_traction_safety_factor"],
-            "traction_limit_time_s": limited}
+            "traction_limit_time_s": limited, **extra}
 
 
 def _design_key(s: Scenario) -> str:
@@ -122,12 +133,25 @@ def sweep(scenario, settings: dict, out_dir, cycles=None, mode: str = "quasi-sta
     scenario's) in ``mode`` ('quasi-static' or 'cosim') on ``executor`` (default: a local pool); write
     ``out_dir``/results.csv and the plots; return the rows (one per point and cycle: the values, the cycle, the
     results, the status and the error)."""
+    if not settings:
+        raise ValueError("nothing to sweep: give at least one --set NAME=VALUES")
+    names = list(settings)
+    points = [dict(zip(names, values)) for values in itertools.product(*(settings[n] for n in names))]
+    rows = run_points(scenario, points, out_dir, cycles, mode, executor, progress)
+    out = Path(out_dir)
+    _write(out, names, rows, mode)
+    plot_sweep(rows, names, out)
+    return rows
+
+
+def run_points(scenario, points: list[dict], out_dir, cycles=None, mode: str = "quasi-static",
+               executor: Executor | None = None, progress: bool = False) -> list[dict]:
+    """Run each point (dotted name -> value) of the scenario on each of the ``cycles``: the rows, in order (the
+    point's values, the cycle, the results or the error); finished points kept in ``out_dir``/points."""
     from .study import MODES
 
     if mode not in MODES:
         raise ValueError(f"mode = {mode!r} is not one of {', '.join(MODES)}")
-    if not settings:
-        raise ValueError("nothing to sweep: give at least one --set NAME=VALUES")
     base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     reference = base.source
     cycles = list(cycles or [base.cycle])
@@ -135,17 +159,15 @@ def sweep(scenario, settings: dict, out_dir, cycles=None, mode: str = "quasi-sta
     if unknown:
         raise ValueError(f"cycles {', '.join(unknown)} are not bundled cycles ({', '.join(bundled_cycles())})")
     executor = executor or Executor()
-    names = list(settings)
-    out = Path(out_dir)
-    cache = out / "points"
+    cache = Path(out_dir) / "points"
     cache.mkdir(parents=True, exist_ok=True)
     code = _code_hash()
     rows, pending = [], []
-    for values in itertools.product(*(settings[n] for n in names)):
+    for values in points:
         for cycle in cycles:
-            row = dict(zip(names, values), cycle=cycle)
+            row = dict(values, cycle=cycle)
             try:
-                point = load_scenario(reference, {**dict(zip(names, values)), "cycle": cycle})
+                point = load_scenario(reference, {**values, "cycle": cycle})
             except ValueError as err:
                 rows.append({**row, "status": "error", "error": str(err)})
                 continue
@@ -162,7 +184,7 @@ def sweep(scenario, settings: dict, out_dir, cycles=None, mode: str = "quasi-sta
     if progress and pending:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(pending), unit="point", desc=f"sweep ({mode}, {executor.kind})")
+        bar = tqdm(total=len(pending), unit="point", desc=f"{mode} points ({executor.kind})")
     for outcome in executor.as_completed(_run_point, jobs):
         index, _, done = pending[outcome.index]
         row = rows[index]
@@ -177,13 +199,11 @@ def sweep(scenario, settings: dict, out_dir, cycles=None, mode: str = "quasi-sta
             bar.update(1)
     if bar is not None:
         bar.close()
-    _write(out, names, rows)
-    plot_sweep(rows, names, out)
     return rows
 
 
-def _write(out: Path, names, rows):
-    columns = [*names, *COLUMNS]
+def _write(out: Path, names, rows, mode):
+    columns = [*names, *COLUMNS[:-2], *(CONTROL_COLUMNS if mode == "cosim" else ()), *COLUMNS[-2:]]
     with open(out / "results.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
         w.writeheader()
