@@ -183,11 +183,13 @@ def stop_time(scenario):
     return duration if scenario.stop_time_s is None else min(scenario.stop_time_s, duration)
 
 
-def run_variant(scenario, variant, progress=False, timing=False):
+def run_variant(scenario, variant, progress=False, timing=False, record=()):
     """Simulate one variant over the scenario's cycle; returns the SimulationResult (with the time spent per FMU
-    when ``timing``, see :func:`vehicle.master.simulate`)."""
+    when ``timing``, see :func:`vehicle.master.simulate`; ``record``: 'component.variable' names recorded besides
+    the study's)."""
     kind = "cvt" if variant == "cvt" else "baseline"
-    record = RECORD["common"] + RECORD[variant] + FINAL + [f"transmission.{v}" for v in FINAL_TRANSMISSION[kind]]
+    record = list(dict.fromkeys(RECORD["common"] + RECORD[variant] + FINAL
+                                + [f"transmission.{v}" for v in FINAL_TRANSMISSION[kind]] + list(record)))
     return simulate(build_system(scenario, variant), stop_time(scenario), scenario.step_s, record,
                     scenario.record_interval_s, progress=f"{scenario.cycle}, {variant}" if progress else False,
                     timing=timing)
