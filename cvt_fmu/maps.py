@@ -215,11 +215,11 @@ class OperatingMap:
         self._first = np.argmax(feasible, axis=1)
         self._last = n_t - 1 - np.argmax(feasible[:, ::-1], axis=1)
 
-    def at_output_torque(self, speed, ratio, output_torque, quantities=OPERATING_QUANTITIES):
+    def at_output_torque(self, speed, ratio, output_torque, quantities=OPERATING_QUANTITIES, input_torque_guess=None):
         """The operating points that deliver ``output_torque`` [N m] at input ``speed`` [rad/s] and ideal
         ``ratio`` (arrays): dict of the ``quantities`` (default :data:`OPERATING_QUANTITIES`) plus
         ``input_torque_Nm`` and ``limited`` (True where the demand exceeds the traction capacity: the point is the
-        capacity's)."""
+        capacity's). ``input_torque_guess`` (an earlier answer) only shortens the search."""
         speed, ratio, t_out = _flat(speed, ratio, output_torque)
         cell = self._cell(speed, ratio)
         r = np.clip(ratio, self.ideal_ratio[0], self.ideal_ratio[-1])
@@ -229,7 +229,8 @@ class OperatingMap:
         nodes = cell[0] // n_t  # the four (speed, ratio) nodes of each point's cell
         k_lo = np.max(self._first[nodes], axis=1)
         k_hi = np.maximum(np.min(self._last[nodes], axis=1) - 1, k_lo)
-        k = np.clip(_locate(axis, t)[0], k_lo, k_hi)
+        first = t if input_torque_guess is None else np.broadcast_to(np.asarray(input_torque_guess, float), t.shape)
+        k = np.clip(_locate(axis, first)[0], k_lo, k_hi)
         for _ in range(n_t):  # walk the torque cells to the one holding the demand
             lo, hi = self._bilinear("output_torque_Nm", cell, k), self._bilinear("output_torque_Nm", cell, k + 1)
             step = np.where((t < lo) & (k > k_lo), -1, np.where((t > hi) & (k < k_hi), 1, 0))

@@ -120,3 +120,16 @@ def test_the_exported_controller_reproduces_the_co_simulated_one(wltc, tmp_path)
 
 def _series(result, key):
     return result.values[key]
+
+
+def test_an_optuna_search_stays_within_the_ranges_and_records_every_trial(tmp_path):
+    pytest.importorskip("optuna")
+    from cvt_fmu.executor import Executor
+
+    short = tmp_path / "short.toml"
+    short.write_text('base = "midsize_us06"\n[simulation]\nstop_time_s = 40.0\n')
+    designs = tune(str(short), {"controller.crossover_rad_s": [1.0, 3.0]}, tmp_path / "optuna",
+                   executor=Executor(workers=1), search="optuna", trials=3)
+    assert len(designs) == 3 and all(1.0 <= d["controller.crossover_rad_s"] <= 3.0 for d in designs)
+    assert all(d["cost"] is not None for d in designs if d["status"] == "ok")
+    assert len((tmp_path / "optuna" / "designs.csv").read_text().splitlines()) == 4

@@ -291,7 +291,7 @@ class RatioController(Component):
         powers, speeds = self.map.optimal_operating_line(speed_min=self.w_min)
         self.powers, self.opt_speeds = list(powers), list(np.clip(speeds, self.w_min, self.w_max))
         grid = np.linspace(self.w_min, self.w_max, 200)
-        self.max_power = float(max(w * self.map.full_load_torque(w) for w in grid))
+        self.max_power = float(np.max(grid * np.interp(grid, self.map.full_load_speeds, self.map.full_load_torques)))
         self.x = {"z": 0.0, "target": self.w_min, "t": 0.0}
         self._evaluate(0.0)
 

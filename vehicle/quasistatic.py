@@ -32,6 +32,7 @@ only), the driver's trace-following errors.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -133,14 +134,19 @@ def trace(scenario: Scenario, variant: str = "cvt", substeps: int = 1, opmap: Op
 
         variator, dynamic, _ = cvt_design(scenario)
         params["cvt_inertias"] = dynamic.inertias_kg_m2(variator)
-        tilts = np.linspace(*variator.tilt_range_rad, 400)
-        params["tilt_rate"] = {"tilts": tilts, "ratios": np.array([variator.ideal_ratio(x) for x in tilts]),
-                               "rate_rad_s": dynamic.actuator_rate_limit_rad_s}
+        params["tilt_rate"] = {**_tilt_table(variator), "rate_rad_s": dynamic.actuator_rate_limit_rad_s}
         inertia_out = params["cvt_inertias"]["output"] * (v1 - v0) / r_w * i_fd / dt
         t_out = t_out + inertia_out
         opmap = opmap or cvt_operating_map(scenario, executor)
     return Trace(scenario, variant, dt, fine[:-1], v0, v1, params, scenario.engine_map(), energy, w_out, t_out,
                  np.abs(p_fd - p_wheel) * dt, moving, inertia_out, opmap if variant == "cvt" else None)
+
+
+@functools.lru_cache(maxsize=32)
+def _tilt_table(variator) -> dict:
+    """The ideal ratio at 400 tilts over the range (a variator is immutable: computed once)."""
+    tilts = np.linspace(*variator.tilt_range_rad, 400)
+    return {"tilts": tilts, "ratios": np.array([variator.ideal_ratio(x) for x in tilts])}
 
 
 def cvt_operating_map(scenario: Scenario, executor=None) -> OperatingMap:
@@ -187,11 +193,12 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
     op = {}
     if tr.variant == "cvt":
         quantities = OPERATING_QUANTITIES if full else ("actual_ratio",)
+        guess = None
         if actual_ratio is None:
-            actual_ratio = tr.opmap.at_output_torque(np.where(moving, w_out / ratio, 0.0), ratio, t_out,
-                                                     ("actual_ratio",))["actual_ratio"]
+            first = tr.opmap.at_output_torque(np.where(moving, w_out / ratio, 0.0), ratio, t_out, ("actual_ratio",))
+            actual_ratio, guess = first["actual_ratio"], first["input_torque_Nm"]
         op = tr.opmap.at_output_torque(np.where(moving, w_out / actual_ratio.reshape(shape), 0.0), ratio, t_out,
-                                       quantities)
+                                       quantities, guess)
         op = {k: v.reshape(shape) for k, v in op.items()}
         t_in, actual = op["input_torque_Nm"], op["actual_ratio"]
     else:
@@ -213,9 +220,10 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
     carried_out = t_out
     if full and np.any(limited):
         if tr.variant == "cvt":
-            back = tr.opmap.at_input_torque(w_in, ratio, t_c)
-            back = {k: v.reshape(shape) for k, v in back.items()}
-            op = {k: np.where(limited, back[k], v) for k, v in op.items()}
+            back = tr.opmap.at_input_torque(w_in[limited], ratio[limited], t_c[limited])
+            op = {k: v.copy() for k, v in op.items()}
+            for k, v in op.items():
+                v[limited] = back[k]
             carried_out = np.where(limited, op["output_torque_Nm"], t_out)
         else:
             carried_out = np.where(limited, _gear_output_torque(tr, t_c, ratio), t_out)
@@ -291,7 +299,7 @@ def _inertia_power(tr, w_e, w_in, braking, mid):
 
 
 # ------------------------------------------------------------------------------------------- the strategy
-def strategy_ratio(tr: Trace, iterations: int = 3) -> np.ndarray:
+def strategy_ratio(tr: Trace, iterations: int = 2) -> np.ndarray:
     """The ideal ratio of every interval under the controller's strategy: the optimal operating line's speed for
     the engine's power, in the speed band, behind the target filter (the engine follows the target at once: the
     controller's feed-forward ratio sets it, its PI only trims the creep), the ratio within the command range and,
