@@ -10,6 +10,7 @@ the Python declarations it is given, so that a reordered or renamed field cannot
 from __future__ import annotations
 
 import ctypes
+import functools
 from pathlib import Path
 
 from .cache import library
@@ -63,17 +64,15 @@ class KernelLibrary:
                                f"({len(theirs)} and {len(ours)} {kind}s)")
 
 
-_LOADED: dict[tuple, KernelLibrary] = {}
-
-
 def load_kernel(expected: dict | None = None) -> KernelLibrary:
-    """The kernel library, built from the present sources, with its layout checked against ``expected``
-    (kind -> names, for the kinds the caller declares)."""
-    path = library("kernel")
-    key = (str(path), tuple(sorted((k, tuple(v)) for k, v in (expected or {}).items())))
-    if key not in _LOADED:
-        lib = KernelLibrary(path)
-        for kind, names in (expected or {}).items():
-            lib.check(kind, names)
-        _LOADED[key] = lib
-    return _LOADED[key]
+    """The kernel library, built from the present sources (loaded once per process), with its layout checked
+    against ``expected`` (kind -> names, for the kinds the caller declares)."""
+    lib = _kernel()
+    for kind, names in (expected or {}).items():
+        lib.check(kind, names)
+    return lib
+
+
+@functools.cache
+def _kernel() -> KernelLibrary:
+    return KernelLibrary(library("kernel"))

@@ -89,6 +89,18 @@ def test_a_hundred_plain_fmpy_runs_of_every_fmu_exit_cleanly(fmus, components):
     assert not failed, failed[:3]
 
 
+def test_a_python_runtime_fmu_loads_again_after_its_host_removed_the_first_copy(fmus):
+    """Found in CI: FMPy unpacks an FMU into a temporary folder and removes it after a run, while pythonfmu keeps
+    the imported modules; a second run in the same process then failed in initialization, reading a source file
+    (for the tables' cache key) or the kernel from the removed folder."""
+    code = ("import sys; from fmpy import simulate_fmu\n"
+            "for _ in range(3): r = simulate_fmu(sys.argv[1], stop_time=0.05)\n"
+            "print(len(r))")
+    r = subprocess.run([sys.executable, "-c", code, fmus[("planetary", "python")]], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+
+
 @pytest.mark.parametrize("runtime", ("native", "python"))
 def test_an_unknown_value_reference_is_an_error_every_time(fmus, runtime):
     """Defect 3: two fmi2Fatal answers (an unknown value reference) and the next call crashed the host."""

@@ -42,5 +42,5 @@ def test_the_ssp_carries_the_contact_tables_of_its_design(us06_ssp, tmp_path):
         cvt = zipfile.ZipFile(io.BytesIO(z.read("resources/transmission.fmu")))
     model = cvt_model(scenario)  # the scenario's design as the co-simulation builds it
     name = table_file(model.variator, model.parameters.table_forces_N)
-    assert [n for n in cvt.namelist() if n.endswith(".cvtb")] == [f"resources/{name}"]
+    assert [n for n in cvt.namelist() if n.startswith("resources/tables-")] == [f"resources/{name}"]
     assert cvt.read(f"resources/{name}") == variator_tables(model.variator, model.parameters.table_forces_N)[1]

@@ -11,21 +11,44 @@ A model of such an FMU is a plain object made by a factory ``factory(parameters,
 * optionally ``time``: set to the host's communication point before each step;
 * optionally ``notices``: a list of messages the host should see as warnings (emptied after each step).
 
-Every method of :class:`Adapter` returns a status instead of raising: the C side never sees a Python exception for
-anything a model or a host can do.
+The C side makes each instance's :class:`Adapter` with :func:`adapter`. Every method of an Adapter returns a
+status instead of raising: the C side never sees a Python exception for anything a model or a host can do.
 """
 
 from __future__ import annotations
 
 import importlib
 import json
+import os
+import sys
 import time as _time
 from operator import itemgetter
 from pathlib import Path
 
 from .._checks import StepRejected
 
-__all__ = ["Adapter"]
+__all__ = ["Adapter", "adapter"]
+
+
+def adapter(factory: str, resources: str, inputs: tuple, outputs: tuple, options: str = "{}") -> Adapter:
+    """The :class:`Adapter` of a new instance, as the C backend asks for it.
+
+    A host may remove an FMU's unpacked folder after a run while the interpreter keeps its modules (FMPy's
+    ``simulate_fmu`` does); a module imported later (the EHL integrals, when a design's tables are computed) or a
+    source file read later would then be missing. So when a folder the runtime packages were imported from is gone,
+    they are imported again from this instance's copy, which is the same code: a runtime package's name is keyed on
+    the content of the project's sources (:func:`cvt_fmu.fmi.build.runtime_package`).
+    """
+    top = __name__.partition(".")[0]
+    suffix = top.rpartition("_")[2]
+    names = [n for n in sys.modules if n.partition(".")[0].startswith("_") and n.partition(".")[0].endswith("_" + suffix)]
+    packages = [sys.modules[n] for n in names if "." not in n]
+    if any(not os.path.isdir(p) for m in packages for p in getattr(m, "__path__", ())):
+        for n in names:
+            del sys.modules[n]
+        importlib.invalidate_caches()
+        return importlib.import_module(__name__).Adapter(factory, resources, inputs, outputs, options)
+    return Adapter(factory, resources, inputs, outputs, options)
 
 
 class Adapter:

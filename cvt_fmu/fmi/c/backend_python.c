@@ -1,5 +1,6 @@
 /*
- * Backend of the Python-runtime FMUs: the model is a Python object (cvt_fmu/fmi/runtime.py, class Adapter) in the
+ * Backend of the Python-runtime FMUs: the model is a Python object (cvt_fmu/fmi/runtime.py, class Adapter, made by
+ * its function adapter) in the
  * host's interpreter, or in one this backend starts when the host has none (a C host).
  *
  * The binary does not link libpython: every Python C-API function is looked up at instantiation, in the process
@@ -217,7 +218,7 @@ static int py_create(Instance *inst, char *msg, size_t len) {
     if (sys_path != NULL && item != NULL && py.SequenceContains(sys_path, item) == 0) py.ListInsert(sys_path, 0, item);
     if (item != NULL) py.DecRef(item);
     if ((module = py.ImportModule(runtime)) == NULL) exception("importing the FMU's Python runtime", msg, len);
-    else if ((cls = py.GetAttrString(module, "Adapter")) == NULL) exception("the FMU's Python runtime", msg, len);
+    else if ((cls = py.GetAttrString(module, "adapter")) == NULL) exception("the FMU's Python runtime", msg, len);
     else {
         args = py.TupleNew(5);
         py.TupleSetItem(args, 0, py.UnicodeFromString(factory));
