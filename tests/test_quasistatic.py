@@ -87,6 +87,12 @@ def test_the_cycle_command_writes_the_summary_schema(tmp_path):
 TOLERANCE = {c: 0.015 for c in CYCLES} | {"artemis_motorway": 0.035, "artemis_motorway130": 0.035,
                                          "artemis_rural": 0.03, "artemis_urban": 0.025, "us06": 0.04, "wltc1": 0.02}
 
+# the final-drive loss is a fixed fraction of |power|, and the co-simulated driver's sub-second swings between
+# traction and engine braking add |power| that a 1 Hz trace has not: summed at 0.1 s the wheel's |power| is 4.4 %
+# (WLTC 1), 2.1 % (JC08), 1.2 % (WLTC 3b) above its sum over 1 s (measured); the loss differs by 1.0 to 6.7 %
+ITEM_TOLERANCE = {"engine_work": 0.03, "aerodynamic_drag": 0.03, "rolling_resistance": 0.03, "cvt_bearing": 0.03,
+                  "final_drive": 0.08}
+
 
 @pytest.mark.slow
 @pytest.mark.parametrize("cycle", CYCLES)
@@ -95,7 +101,7 @@ def test_fuel_and_energies_agree_with_the_co_simulation(cycle_runs, cycle):
     qs = quasi_static(scenario).summary
     assert qs["fuel_L_per_100km"] == pytest.approx(cosim["fuel_L_per_100km"], rel=TOLERANCE[cycle])
     work = cosim["energy_kJ"]["engine_work"]
-    for item in ("engine_work", "aerodynamic_drag", "rolling_resistance", "cvt_bearing", "final_drive"):
-        # within 3 % of the item (or of 2 % of the engine work, for the small ones)
-        assert abs(qs["energy_kJ"][item] - cosim["energy_kJ"][item]) <= 0.03 * max(cosim["energy_kJ"][item],
-                                                                                   0.02 * work), item
+    for item, tolerance in ITEM_TOLERANCE.items():
+        # within a fraction of the item (or of 2 % of the engine work, for the small ones)
+        assert abs(qs["energy_kJ"][item] - cosim["energy_kJ"][item]) <= tolerance * max(cosim["energy_kJ"][item],
+                                                                                        0.02 * work), item
