@@ -63,6 +63,8 @@ def test_bad_requests_are_refused_by_name(wltc):
         quasi_static(wltc, "cvx")
     with pytest.raises(ValueError, match=r"substeps = 0 is outside the allowed range \[1, 100\]"):
         quasi_static(wltc, substeps=0)
+    with pytest.raises(ValueError, match=r"quasi_static_substeps = 0 is outside the allowed range \[1, 100\]"):
+        load_scenario("midsize_wltc3b", {"simulation.quasi_static_substeps": 0})
     external = load_scenario("midsize_wltc3b", {"cvt.clamping_mode": 2})
     with pytest.raises(ValueError, match="external"):
         quasi_static(external)
@@ -81,11 +83,10 @@ def test_the_cycle_command_writes_the_summary_schema(tmp_path):
     assert (tmp_path / "qs" / "cvt_quasi_static.csv").stat().st_size > 1000
 
 
-# the co-simulated driver follows 1 Hz traces with sub-second power swings and some extra tractive work, which a
-# backward model cannot see; on the most transient cycles (Artemis, US06, WLTC class 1) that costs the
-# co-simulation up to 3.3 % more fuel (docs/studies.md, measured)
-TOLERANCE = {c: 0.015 for c in CYCLES} | {"artemis_motorway": 0.035, "artemis_motorway130": 0.035,
-                                         "artemis_rural": 0.03, "artemis_urban": 0.025, "us06": 0.04, "wltc1": 0.02}
+# within 1.5 % with each of the trace's seconds in three parts; at 1 s the co-simulated driver's sub-second power
+# swings, which a backward model on the trace cannot see, cost the two most transient cycles' co-simulation 0.7 and
+# 1.0 % of the fuel and put them 1.6 and 1.7 % above it (docs/studies.md, measured)
+TOLERANCE_1S = {c: 0.015 for c in CYCLES} | {"artemis_urban": 0.02, "us06": 0.02}
 
 # the final-drive loss is a fixed fraction of |power|, and the co-simulated driver's sub-second swings between
 # traction and engine braking add |power| that a 1 Hz trace has not: summed at 0.1 s the wheel's |power| is 4.4 %
@@ -98,10 +99,46 @@ ITEM_TOLERANCE = {"engine_work": 0.03, "aerodynamic_drag": 0.03, "rolling_resist
 @pytest.mark.parametrize("cycle", CYCLES)
 def test_fuel_and_energies_agree_with_the_co_simulation(cycle_runs, cycle):
     scenario, _, cosim = cycle_runs[cycle]
+    fine = quasi_static(scenario, substeps=3).summary
+    assert fine["fuel_L_per_100km"] == pytest.approx(cosim["fuel_L_per_100km"], rel=0.015)
     qs = quasi_static(scenario).summary
-    assert qs["fuel_L_per_100km"] == pytest.approx(cosim["fuel_L_per_100km"], rel=TOLERANCE[cycle])
+    assert qs["fuel_L_per_100km"] == pytest.approx(cosim["fuel_L_per_100km"], rel=TOLERANCE_1S[cycle])
     work = cosim["energy_kJ"]["engine_work"]
     for item, tolerance in ITEM_TOLERANCE.items():
         # within a fraction of the item (or of 2 % of the engine work, for the small ones)
         assert abs(qs["energy_kJ"][item] - cosim["energy_kJ"][item]) <= tolerance * max(cosim["energy_kJ"][item],
                                                                                         0.02 * work), item
+
+
+def test_light_engine_braking_burns_the_fuel_of_a_modulated_pedal(wltc):
+    """Between closed throttle and zero torque, above the cut-off speed, the fuel is at most the mix of cut-off
+    and zero load (linear in the torque), and never more than the steady point; below the cut-off speed it is the
+    steady point."""
+    from vehicle.quasistatic import engine_fuel
+
+    tr = trace(wltc, "stepped")
+    m, rpm = tr.engine_map, np.pi / 30
+    w = np.array([1500.0 * rpm, 1000.0 * rpm])  # above and below the 1100 rpm cut-off speed
+    t_ct = m.closed_throttle_torque(w)
+    share = np.array([0.0, 0.25, 0.5, 0.9, 1.0])
+    torque = t_ct[:, None] * (1.0 - share[None, :])  # from closed throttle to zero
+    fuel = engine_fuel(tr, w[:, None], torque)
+    steady = m.fuel_rate_and_slope(np.broadcast_to(w[:, None], torque.shape), torque)[0]
+    idle = m.fuel_rate_and_slope(w, np.zeros(2))[0]
+    assert np.all(fuel[0] <= idle[0] * share + 1e-12) and np.all(fuel[0] <= steady[0] + 1e-12)
+    assert fuel[0, 0] == 0.0 and fuel[0, -1] == pytest.approx(idle[0])  # cut off at closed throttle; zero load
+    assert np.any(fuel[0] < steady[0] - 1e-3)  # the steady light throttle burns more somewhere
+    assert np.allclose(fuel[1], steady[1])  # no cut-off below its speed
+
+
+def test_the_engine_speed_of_an_interval_is_the_filtered_targets_mean():
+    """The target filter's value over an interval is its mean (exact for a held input), not the end value."""
+    from vehicle.quasistatic import _lag
+
+    tau, dt = 0.5, np.array([1.0, 1.0])
+    y = _lag(np.array([100.0, 100.0]), dt, tau, 0.0)
+    t = np.linspace(0.0, 1.0, 200_001)
+    exact = 100.0 * (1.0 - np.exp(-t / tau))
+    assert y[0] == pytest.approx(np.trapezoid(exact, t), rel=1e-9)
+    second = 100.0 * (1.0 - np.exp(-(1.0 + t) / tau))  # the lag goes on from the first interval's end
+    assert y[1] == pytest.approx(np.trapezoid(second, t), rel=1e-9)

@@ -138,12 +138,13 @@ def optimal_ratio(scenario: Scenario | str, speeds: int = 100, *, max_engine_acc
     """The fuel-optimal ratio schedule of a scenario's cycle (dynamic programming over ``speeds`` engine speeds in
     the controller's band, the operating line's ratio included; the engine accelerating by at most
     ``max_engine_acceleration_rpm_per_s``, or as fast as the operating line does, ``inf`` for no bound) and the
-    operating line's quasi-static run."""
+    operating line's quasi-static run, both on the scenario's quasi-static intervals (``[simulation]
+    quasi_static_substeps``)."""
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     if not (isinstance(speeds, int) and 2 <= speeds <= 2000):
         raise ValueError(f"speeds = {speeds!r} is outside the allowed range [2, 2000]")
-    tr = trace(scenario, "cvt", opmap=opmap, executor=executor)
+    tr = trace(scenario, "cvt", scenario.quasi_static_substeps, opmap, executor)
     line = strategy_ratio(tr)
     ctl = tr.params["controller"]
     grid = np.linspace(ctl["min_engine_speed_rpm"], ctl["max_engine_speed_rpm"], speeds) * RPM

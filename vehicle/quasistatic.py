@@ -9,7 +9,8 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
 * CVT: the output disc's inertia added to the torque at the output, then the operating map of the design under
   its own clamping law (:class:`cvt_fmu.maps.OperatingMap`, the steady solver) gives the input torque, the actual
   ratio and the losses at the ideal ratio of the strategy: the controller's (vehicle/controller.py) optimal
-  operating line of the engine's power, in the speed band, behind the same first-order target filter, the ratio
+  operating line of the engine's power, in the speed band, behind the same first-order target filter (its mean
+  over the interval), the ratio
   within the command range and the tilt's rate limit (the controller's feed-forward holds the target: the engine
   runs at it unless the ratio saturates; a co-simulation's engine follows its target within 0.05 s). Demands
   beyond the traction capacity are counted and run at the capacity;
@@ -21,8 +22,9 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
 * engine: brake torque = the transmission's input torque + the inertia torques of the engine, flywheel, clutch disc
   and CVT input (J alpha, alpha the forward difference of the interval speeds), the fuel at that torque
   (:func:`engine_fuel`); closed throttle limits the engine braking (the brakes take the rest), fuel cut-off above
-  ``fuel_cut_speed_rpm`` at closed throttle, idle at rest. A demand beyond full load is counted and fuelled at the
-  full-load BSFC (a co-simulated car falls behind there and makes the work up later).
+  ``fuel_cut_speed_rpm`` at closed throttle and, in light engine braking, the pedal modulated between cut-off and
+  zero load (as the co-simulated driver does within the second), idle at rest. A demand beyond full load is
+  counted and fuelled at the full-load BSFC (a co-simulated car falls behind there and makes the work up later).
 
 :func:`interval_points` is the per-interval model at any ratio schedule; :func:`quasi_static` runs the strategy's
 schedule and :mod:`vehicle.optimal` searches the best one with the same function. Left out: the roller inertias
@@ -246,9 +248,13 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
 def engine_fuel(tr: Trace, speed: np.ndarray, torque: np.ndarray, rows=None) -> np.ndarray:
     """Fuel rate [g/s] of the engine at ``speed`` [rad/s] and brake ``torque`` [N m] (arrays): the map
     (:meth:`vehicle.engine.EngineMap.fuel_rate_and_slope`); closed throttle at or below its torque, with the fuel
-    cut off above ``fuel_cut_speed_rpm`` and above ``max_speed_rpm``; beyond full load the full-load BSFC (the car
-    of a co-simulation falls behind there and makes the work up later). ``rows``: the map at a 1-D ``speed``
-    (:meth:`~vehicle.engine.EngineMap.at_speed`) for a ``torque`` of shape (speeds, any)."""
+    cut off above ``fuel_cut_speed_rpm`` and above ``max_speed_rpm``; between closed throttle and zero torque above
+    the cut-off speed (light engine braking) at most the fuel of a pedal modulated between cut-off and zero load,
+    linear in the torque from nothing at closed throttle to the zero-torque rate, as a driver (and the co-simulated
+    one) holds such a deceleration within the second, where a steady light throttle would burn more; beyond full
+    load the full-load BSFC (the car of a co-simulation falls behind there and makes the work up later). ``rows``:
+    the map at a 1-D ``speed`` (:meth:`~vehicle.engine.EngineMap.at_speed`) for a ``torque`` of shape (speeds,
+    any)."""
     en, m = tr.params["engine"], tr.engine_map
     speed, torque = np.asarray(speed, float), np.asarray(torque, float)
     if rows is None:
@@ -263,7 +269,12 @@ def engine_fuel(tr: Trace, speed: np.ndarray, torque: np.ndarray, rows=None) -> 
     fuel = m.on_rows(rows, torque)[0]
     fuel = np.where(torque > t_wot, fuel * torque / np.maximum(t_wot, 1e-9), fuel)
     w = speed[:, None]
-    cut = ((torque <= t_ct) & (w > en["fuel_cut_speed_rpm"] * RPM)) | (w > en["max_speed_rpm"] * RPM)
+    can_cut = w > en["fuel_cut_speed_rpm"] * RPM
+    # light engine braking: the pedal modulated between cut-off and zero load within the interval
+    idle = m.on_rows(rows, np.zeros_like(t_ct))[0]
+    modulated = idle * (torque - t_ct) / np.maximum(-t_ct, 1e-9)
+    fuel = np.where(can_cut & (torque < 0.0), np.minimum(fuel, modulated), fuel)
+    cut = ((torque <= t_ct) & can_cut) | (w > en["max_speed_rpm"] * RPM)
     return np.where(cut, 0.0, fuel).reshape(shape)
 
 
@@ -328,15 +339,17 @@ def strategy_ratio(tr: Trace, iterations: int = 2) -> np.ndarray:
 
 
 def _lag(x, dt, tau, start):
-    """First-order lag of time constant ``tau`` [s] over the intervals (exact for an input held per interval),
-    starting at ``start``."""
+    """First-order lag of time constant ``tau`` [s] over the intervals, starting at ``start``: its mean over each
+    interval, exact for an input held per interval (the end value would run ahead of the engine: at 1 s intervals
+    and a 0.5 s filter it has covered 86 % of a step of the input, the interval's mean 57 %)."""
     if tau <= 0.0:
         return np.array(x, float)
-    alpha = (1.0 - np.exp(-dt / tau)).tolist()
+    alpha = 1.0 - np.exp(-dt / tau)
+    share = (alpha * tau / dt).tolist()
     out, y = np.empty(len(x)), start
-    for k, (v, a) in enumerate(zip(np.asarray(x, float).tolist(), alpha)):
+    for k, (v, a, m) in enumerate(zip(np.asarray(x, float).tolist(), alpha.tolist(), share)):
+        out[k] = v + (y - v) * m  # the mean over the interval of y(t) = v + (y0 - v) exp(-t / tau)
         y += a * (v - y)
-        out[k] = y
     return out
 
 
@@ -480,15 +493,16 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
 
 
 def quasi_static(scenario: Scenario | str, variant: str = "cvt", *, opmap: OperatingMap | None = None,
-                 substeps: int = 1, executor=None) -> QuasiStaticResult:
+                 substeps: int | None = None, executor=None) -> QuasiStaticResult:
     """The quasi-static run of a scenario (a Scenario, a file or a bundled name) and variant ('cvt', 'ideal_cvt',
     'stepped'): the strategy's ratio schedule driven backward over the cycle. ``opmap``: the CVT's operating map
-    (default :func:`cvt_operating_map`, cached per design)."""
+    (default :func:`cvt_operating_map`, cached per design); ``substeps``: parts of each of the trace's intervals
+    (default the scenario's ``[simulation] quasi_static_substeps``, 1)."""
     from .study import VARIANTS
 
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     if variant not in VARIANTS:
         raise ValueError(f"variant = {variant!r} is not one of {', '.join(VARIANTS)}")
-    tr = trace(scenario, variant, substeps, opmap, executor)
+    tr = trace(scenario, variant, scenario.quasi_static_substeps if substeps is None else substeps, opmap, executor)
     return evaluate_schedule(tr, strategy_ratio(tr))

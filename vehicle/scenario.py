@@ -6,7 +6,8 @@ scenario, a path relative to it or a bundled name, whose tables it overrides key
 against the declared interface of the model it goes to (:mod:`cvt_fmu.schema`): unknown keys, values of the wrong
 type and values outside their range are refused with the file, the section, the key, the value and the range.
 
-Sections: [simulation] step_s, record_interval_s, stop_time_s (default: the cycle's duration); [vehicle] chassis
+Sections: [simulation] step_s, record_interval_s, stop_time_s (default: the cycle's duration),
+quasi_static_substeps (parts of each of the trace's intervals in the quasi-static mode, default 1); [vehicle] chassis
 parameters; [engine] engine parameters and the map (``bsfc_map``, ``full_load_curve``: CSV files in the documented
 format, relative to the scenario or bundled, default the Saturn 1.9 L); [clutch]; [driver] (the road-load estimates
 default to the vehicle's); [cvt] variator, runtime ('native' or 'python') and CVT FMU parameters; [controller]
@@ -79,6 +80,7 @@ class Scenario:
     step_s: float
     record_interval_s: float
     stop_time_s: float | None = None
+    quasi_static_substeps: int = 1
     vehicle: dict = field(default_factory=dict)
     engine: dict = field(default_factory=dict)
     clutch: dict = field(default_factory=dict)
@@ -225,7 +227,7 @@ def load_scenario(reference: str | Path, overrides: dict | None = None) -> Scena
         if key not in ("ideal_cvt", "stepped") or not isinstance(value, bool):
             raise ValueError(f"{path}: [baselines] {key} = {value!r}: ideal_cvt and stepped take true or false")
     sim = _section(data, "simulation", str(path))
-    unknown = sorted(set(sim) - {"step_s", "record_interval_s", "stop_time_s"})
+    unknown = sorted(set(sim) - {"step_s", "record_interval_s", "stop_time_s", "quasi_static_substeps"})
     if unknown:
         raise ValueError(f"{path}: [simulation] has unknown key(s) {', '.join(unknown)}")
     step = _number(f"{path}: [simulation]", "step_s", sim.get("step_s", 0.01), 1e-4, 0.05)
@@ -235,6 +237,10 @@ def load_scenario(reference: str | Path, overrides: dict | None = None) -> Scena
     stop = sim.get("stop_time_s")
     if stop is not None:
         stop = _number(f"{path}: [simulation]", "stop_time_s", stop, record, 1e6)
+    substeps = sim.get("quasi_static_substeps", 1)
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 100:
+        raise ValueError(f"{path}: [simulation] quasi_static_substeps = {substeps!r} is outside the allowed range "
+                         "[1, 100] (a whole number)")
     cycle = data.get("cycle", "wltc3b")
     if not isinstance(cycle, str):
         raise ValueError(f"{path}: cycle = {cycle!r} must be a cycle name or a CSV file")
@@ -254,7 +260,7 @@ def load_scenario(reference: str | Path, overrides: dict | None = None) -> Scena
         files.append(str(found))
     name = data.get("name", path.stem)
     scenario = Scenario(name=str(name), cycle=Path(cycle).stem, step_s=step, record_interval_s=record,
-                        stop_time_s=stop, vehicle=data.get("vehicle", {}), engine=engine,
+                        stop_time_s=stop, quasi_static_substeps=substeps, vehicle=data.get("vehicle", {}), engine=engine,
                         clutch=data.get("clutch", {}), driver=data.get("driver", {}), cvt=cvt, controller=controller,
                         baselines=baselines, stepped=data.get("stepped", {}), ideal_cvt=data.get("ideal_cvt", {}),
                         source=str(path), cycle_file=str(cycle_file), engine_map_files=tuple(files))
