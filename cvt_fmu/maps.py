@@ -265,7 +265,7 @@ class OperatingMap:
 
     def _bilinear(self, name, cell, k):
         nodes, w = cell
-        return np.sum(w * self._q[name][nodes + k[:, None]], axis=1)
+        return np.einsum("ij,ij->i", w, self._q[name][nodes + k[:, None]])
 
     def _trilinear(self, quantities, cell, k, c, r):
         out = {}

@@ -344,13 +344,13 @@ def _lag(x, dt, tau, start):
     and a 0.5 s filter it has covered 86 % of a step of the input, the interval's mean 57 %)."""
     if tau <= 0.0:
         return np.array(x, float)
+    x = np.asarray(x, float)
     alpha = 1.0 - np.exp(-dt / tau)
-    share = (alpha * tau / dt).tolist()
-    out, y = np.empty(len(x)), start
-    for k, (v, a, m) in enumerate(zip(np.asarray(x, float).tolist(), alpha.tolist(), share)):
-        out[k] = v + (y - v) * m  # the mean over the interval of y(t) = v + (y0 - v) exp(-t / tau)
+    begin, y = np.empty(len(x)), start
+    for k, (v, a) in enumerate(zip(x.tolist(), alpha.tolist())):
+        begin[k] = y
         y += a * (v - y)
-    return out
+    return x + (begin - x) * alpha * tau / dt  # the mean over the interval of y(t) = v + (y0 - v) exp(-t / tau)
 
 
 def _rate_limited(ratio, dt, table):
