@@ -1,5 +1,5 @@
 """What a hostile host or a careless user does to the FMUs and the command line: the fuzz harness in a C host (a
-fast subset here, every FMU marked slow), 50 plain FMPy runs of every FMU, and one test for each defect found
+fast subset here, every FMU marked slow), 100 plain FMPy runs of every FMU, and one test for each defect found
 (each names the defect it guards against)."""
 
 import math
@@ -73,10 +73,10 @@ def test_fuzz_every_powertrain_fmu(host, components, tmp_path, kind):
 
 
 @pytest.mark.slow
-def test_fifty_plain_fmpy_runs_of_every_fmu_exit_cleanly(fmus, components):
+def test_a_hundred_plain_fmpy_runs_of_every_fmu_exit_cleanly(fmus, components):
     """Defect 1: plain simulate_fmu runs of the pythonfmu FMUs aborted at interpreter exit (heap corruption in
     pythonfmu's finalisation), in 19 of 30 runs of the planetary FMU. Each run is its own process, as a user's would
-    be; 50 per FMU find an abort that comes in one run of 20 with a probability of 92 %."""
+    be; 100 per FMU find an abort that comes in one run of 20 with a probability of 99.4 %."""
     code = "import sys; from fmpy import simulate_fmu; simulate_fmu(sys.argv[1], stop_time=0.2)"
     paths = [*fmus.values(), *components.values()]
 
@@ -85,7 +85,7 @@ def test_fifty_plain_fmpy_runs_of_every_fmu_exit_cleanly(fmus, components):
         return path, r.returncode, r.stderr[-500:]
 
     with ThreadPoolExecutor(os.cpu_count() or 1) as pool:
-        results = list(pool.map(run, [p for p in paths for _ in range(50)]))
+        results = list(pool.map(run, [p for p in paths for _ in range(100)]))
     failed = [r for r in results if r[1] != 0]
     assert not failed, failed[:3]
 
