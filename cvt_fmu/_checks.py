@@ -21,15 +21,15 @@ def check_range(name, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=F
     parameter, the value and the allowed range, e.g.
     ``ideal_ratio = 3.1 is outside the allowed range [0.5, 2]``.
     """
-    rng = _describe(lo, hi, lo_open, hi_open)
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a number; allowed range {rng}") from None
+        raise ValueError(f"{name} = {value!r} is not a number; allowed range "
+                         f"{_describe(lo, hi, lo_open, hi_open)}") from None
     if math.isnan(v) or (math.isinf(v) and not allow_inf):
-        raise ValueError(f"{name} = {v} is not a finite number; allowed range {rng}")
+        raise ValueError(f"{name} = {v} is not a finite number; allowed range {_describe(lo, hi, lo_open, hi_open)}")
     if v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi):
-        raise ValueError(f"{name} = {v:g} is outside the allowed range {rng}")
+        raise ValueError(f"{name} = {v:g} is outside the allowed range {_describe(lo, hi, lo_open, hi_open)}")
     return v
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from . import csources
 
-__all__ = ["cache_dir", "source_hash", "library", "build_hash", "per_file_state"]
+__all__ = ["cache_dir", "source_hash", "library", "build_hash", "per_file_state", "store"]
 
 
 def cache_dir() -> Path:
@@ -23,6 +23,20 @@ def cache_dir() -> Path:
     if env:
         return Path(env)
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "cvt-fmu"
+
+
+def store(path: Path, write) -> Path | None:
+    """Put an entry into the cache: ``write(tmp)`` writes it to a temporary file beside ``path``, renamed into
+    place (atomic: a reader never sees half an entry). Returns the path, or None when the cache is not writable (a
+    read-only cache only costs the recomputation next time)."""
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write(tmp)
+        os.replace(tmp, path)
+    except OSError:
+        return None
+    return path
 
 
 def per_file_state(function):

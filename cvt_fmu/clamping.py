@@ -22,7 +22,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 
 import numpy as np
 
@@ -48,7 +47,7 @@ def capacity_table(variator, forces_N, max_creep: float, executor=None) -> dict:
     """The capacity table of a variator: {'tilts' [rad], 'forces' [N], 'forward', 'reverse' (tilts x forces) [N m]},
     from the cache (keyed on the variator, the forces, the creep limit and the physics sources) or computed with the
     steady solver on ``executor`` (default: a local pool) and cached."""
-    from .cache import cache_dir, source_hash
+    from .cache import cache_dir, source_hash, store
     from .executor import Executor
 
     forces = np.atleast_1d(np.asarray(forces_N, float))
@@ -66,10 +65,7 @@ def capacity_table(variator, forces_N, max_creep: float, executor=None) -> dict:
         jobs = [(variator, t, f, max_creep) for t in tilts for f in forces]
         caps = np.array((executor or Executor()).map(_capacity_job, jobs)).reshape(len(tilts), len(forces), 2)
         table = {"tilts": tilts, "forces": forces, "forward": caps[..., 0], "reverse": caps[..., 1]}
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
-        np.savez(tmp, **table)
-        os.replace(tmp, path)
+        store(path, lambda tmp: np.savez(tmp, **table))
     _MEMORY[key] = table
     return table
 

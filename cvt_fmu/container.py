@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["MAGIC", "VERSION", "write", "read", "pack"]
+__all__ = ["MAGIC", "VERSION", "read", "pack"]
 
 MAGIC = b"CVTB\r\n\x1a\n"
 VERSION = 1
@@ -46,16 +46,6 @@ def pack(blocks: dict) -> bytes:
     body = b"".join(entries) + b"".join(chunks)
     head = struct.pack("<8sIIQII", MAGIC, VERSION, len(blocks), 32 + len(body), zlib.crc32(body), 0)
     return head + body
-
-
-def write(path: str | os.PathLike, blocks: dict) -> Path:
-    """Write ``blocks`` to ``path`` atomically (a temporary file renamed into place); returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(pack(blocks))
-    os.replace(tmp, path)
-    return path
 
 
 def read(source: str | os.PathLike | bytes) -> dict:

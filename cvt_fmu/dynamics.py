@@ -200,6 +200,9 @@ class DynamicParameters:
         law of its own: ValueError."""
         t = np.abs(np.asarray(input_torque_Nm, dtype=float))
         if self.clamping_mode == Clamping.CONSTANT:
+            if self.normal_force_N is None:
+                raise ValueError("normal_force_N = None: the constant force is not resolved yet (resolve_parameters "
+                                 "gives the variator's default)")
             return np.full_like(t, self.normal_force_N)
         if self.clamping_mode == Clamping.CAM:
             return np.clip(self.cam_preload_N + self.cam_gain_N_per_Nm * t, self.normal_force_min_N,
@@ -248,25 +251,26 @@ def design_scalars(variator: Variator, p: DynamicParameters) -> dict[str, float]
             "normal_force_max_N": p.normal_force_max_N, "clamp_safety_factor": p.clamping_safety_factor}
 
 
-def clamping_table(variator: Variator, p: DynamicParameters) -> np.ndarray:
-    """The kernel's capacity table of clamping mode 3 (:func:`cvt_fmu.clamping.flat`); empty for the other laws."""
+def clamping_table(variator: Variator, p: DynamicParameters, workers: int | None = None) -> np.ndarray:
+    """The kernel's capacity table of clamping mode 3 (:func:`cvt_fmu.clamping.flat`), computed on ``workers``
+    processes when it is not cached (default: all CPUs); empty for the other laws."""
     if p.clamping_mode != Clamping.SAFETY:
         return np.zeros(0)
     from .clamping import capacity_table, flat
+    from .executor import Executor
 
-    return flat(capacity_table(variator, p.table_forces_N, p.max_creep))
+    return flat(capacity_table(variator, p.table_forces_N, p.max_creep, Executor(workers=workers)))
 
 
 def kernel_parameters(variator: Variator, p: DynamicParameters) -> dict[str, float]:
     """The kernel's settable parameters (cvt_kernel.h, CVT_PARAMETERS) of ``p``, the inertias resolved (None: the
     geometry's)."""
     j = variator.inertias_kg_m2()
-    out = {f.name: getattr(p, f.name) for f in dataclasses.fields(p)}
+    # the structural fields are design scalars (design_scalars)
+    out = {f.name: getattr(p, f.name) for f in dataclasses.fields(p) if not f.metadata["schema"].get("structural")}
     for body, name in (("input", "input_disc_inertia_kg_m2"), ("roller", "roller_inertia_kg_m2"),
                        ("idler", "idler_inertia_kg_m2"), ("output", "output_disc_inertia_kg_m2")):
         out[name] = j[body] if out[name] is None else out[name]
-    for name in ("clamping_mode", "normal_force_N", "normal_force_min_N", "normal_force_max_N", "clamping_safety_factor"):
-        del out[name]  # structural: design scalars
     return out | {"inertias_from_geometry": 0.0}
 
 
@@ -303,7 +307,7 @@ class DynamicCVT:
                                                search_dirs=table_dirs)
         self._buffers = (_aligned(data), _array(design_scalars(variator, p), layout["design"], "design scalar"),
                          _array(kernel_parameters(variator, p), layout["parameter"], "kernel parameter"),
-                         clamping_table(variator, p))
+                         clamping_table(variator, p, table_workers))
         self._model = ctypes.create_string_buffer(self._lib.lib.cvt_model_size())
         self._msg = ctypes.create_string_buffer(256)
         tables, d, k, c = self._buffers

@@ -29,7 +29,6 @@ __all__ = ["cvt_fmu_spec", "build_cvt_fmu", "fmu_model", "RUNTIMES", "MODEL_IDEN
 RUNTIMES = ("native", "python")
 MODEL_IDENTIFIERS = {"planetary": "CvtPlanetary", "half-toroidal": "CvtHalfToroidal",
                      "full-toroidal": "CvtFullToroidal"}
-STRUCTURAL_DYNAMIC = ("clamping_mode", "normal_force_N", "normal_force_min_N", "normal_force_max_N")
 
 _HOST = {
     "native": "<p>Nothing but an FMI 2.0 co-simulation host: the binary is C (the FMI layer and the dynamics "

@@ -3,7 +3,6 @@ operating map of one design under its own clamping law (the quasi-static mode's 
 
 import hashlib
 import json
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -315,7 +314,7 @@ def operating_map(variator, parameters, input_speeds_rad_s, ideal_ratios, input_
     its clamping law and creep limit) on the given axes: from the cache when it holds it (keyed on the design, the
     axes and the content of the physics sources), else computed with the steady solver, rows in parallel on
     ``executor`` (default: a local process pool), and cached."""
-    from .cache import cache_dir, source_hash
+    from .cache import cache_dir, source_hash, store
 
     speeds = np.array([check_positive("input_speeds_rad_s", w) for w in input_speeds_rad_s], dtype=float)
     ratios = np.asarray(ideal_ratios, dtype=float)
@@ -360,9 +359,6 @@ def operating_map(variator, parameters, input_speeds_rad_s, ideal_ratios, input_
               for q, name in enumerate(OPERATING_QUANTITIES)}
     result = OperatingMap(variator.name, setup, speeds, ratios, torques, values, feasible)
     if cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
-        result.save(tmp)
-        os.replace(tmp, path)
+        store(path, result.save)
         _LOADED[path, key] = result
     return result

@@ -17,7 +17,7 @@ torque is the reaction of the same contact forces, input power = output power + 
 """
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
@@ -198,8 +198,11 @@ def _json(value):
 
 def _credible(op: "OperatingPoint") -> "OperatingPoint":
     """The operating point, or ValueError when a number in it is NaN (a design beyond what the model covers)."""
-    bad = [k for k, v in asdict(op).items() if isinstance(v, float) and math.isnan(v)]
-    bad += [f"{c.name}.{k}" for c in op.contacts for k, v in asdict(c).items() if isinstance(v, float) and math.isnan(v)]
+    def nans(obj, prefix=""):
+        return [prefix + f.name for f in fields(obj)
+                if isinstance(v := getattr(obj, f.name), float) and math.isnan(v)]
+
+    bad = nans(op) + [n for c in op.contacts for n in nans(c, f"{c.name}.")]
     if bad:
         raise ValueError(f"the operating point is not credible: {', '.join(bad)} not a number (normal force "
                          f"{op.normal_force_N:g} N, input speed {op.input_speed_rad_s:g} rad/s); the design or the "
@@ -371,12 +374,12 @@ def steady_state(variator, input_speed_rad_s, normal_force_N, *, ideal_ratio=Non
     chain = _Chain(variator, tilt, float(input_speed_rad_s), float(normal_force_N), max_creep, quadrature)
     if input_torque_Nm is not None:
         try:
-            return _credible(chain.solve(float(input_torque_Nm)))
+            return chain.solve(float(input_torque_Nm))
         except TractionLimitError as err:
             cap = _capacity(chain, float(input_torque_Nm))
             raise TractionLimitError(f"input_torque_Nm = {input_torque_Nm:g} exceeds the traction capacity "
                                      f"{math.copysign(cap, input_torque_Nm):g} N m ({err})", cap) from None
-    return _credible(chain.solve_output(float(output_torque_Nm)))
+    return chain.solve_output(float(output_torque_Nm))
 
 
 def max_input_torque(variator, input_speed_rad_s, normal_force_N, *, ideal_ratio=None, tilt_angle_rad=None,
@@ -531,7 +534,7 @@ class _Chain:
         x0 = guess.get(cl.name, e_in.cv / (w_in * c0.body_radius_m) * abs(w_r * cl.roller_arm_m))
         evals.append(_solve_creep(roller_residual, self.max_creep * abs(w_r * cl.roller_arm_m),
                                   f"{what}, output contact", x0)[1])
-        return self._operating_point(evals, w_r)
+        return _credible(self._operating_point(evals, w_r))
 
     def _operating_point(self, evals, w_r):
         v, n = self.v, self.n

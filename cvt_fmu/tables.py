@@ -22,7 +22,6 @@ import hashlib
 import json
 import logging
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from . import container
-from .cache import cache_dir, source_hash
+from .cache import cache_dir, source_hash, store
 from .executor import Executor
 
 # The EHL integrals (hertz, ehl, traction) and scipy's splines are imported where the tables are computed: a model
@@ -223,14 +222,7 @@ def variator_tables(variator, normal_forces_N, grid: TableGrid = DEFAULT_GRID, w
     tables = _compute(variator, forces, grid, workers)
     log.info("contact tables computed in %.1f s", time.perf_counter() - began)
     data = container.pack(tables.to_blocks())
-    path = cache_dir() / name
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{name}.{os.getpid()}.tmp")
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    except OSError:  # a read-only cache only costs the recomputation next time
-        path = None
+    path = store(cache_dir() / name, lambda tmp: tmp.write_bytes(data))
     _MEMORY[name] = (tables, data, path)
     return _MEMORY[name]
 

@@ -44,6 +44,14 @@ def run_model(model, inputs, stop_time, record, step=0.01, interval=None):
     return out
 
 
+def run_component(cls, start, stop_time, record, *args, step=0.01, interval=None):
+    """Run a powertrain component of class ``cls`` (made with ``args`` and the parameters in ``start``) with its
+    inputs held at their values in ``start``: :func:`run_model`."""
+    names = {v.name for v in cls.interface.inputs}
+    model = cls(*args, **{k: v for k, v in start.items() if k not in names})
+    return run_model(model, {k: v for k, v in start.items() if k in names}, stop_time, record, step, interval)
+
+
 @pytest.fixture(scope="session")
 def engine_map():
     """The default engine map (the Saturn 1.9 L of the bundled scenarios)."""

@@ -64,8 +64,12 @@ class Host:
             self.fmu.doStep(self.t, dt)
             self.t += dt
 
+    def log(self, category):
+        """The messages logged in ``category`` ('logStatusWarning', 'logStatusDiscard', ...)."""
+        return [m for s, c, m in self.messages if c == category]
+
     def errors(self):
-        return [m for s, c, m in self.messages if c == "logStatusError"]
+        return self.log("logStatusError")
 
 
 def compile_host(target, sanitize=False):

@@ -8,19 +8,12 @@ from scipy.integrate import solve_ivp
 
 from vehicle.chassis import Chassis
 
-from conftest import run_model
+from conftest import run_component
 
 P = Chassis.interface.defaults
 M_EFF = P["mass_kg"] + P["wheel_inertia_kg_m2"] / P["wheel_radius_m"] ** 2
 ENERGIES = ["energy_drive_J", "energy_final_drive_J", "energy_aero_J", "energy_rolling_J", "energy_brake_J",
             "energy_grade_J", "energy_kinetic_J", "speed_m_s", "distance_m"]
-
-
-def run_component(kind, start, stop_time, record, step=0.01, interval=None):
-    names = {v.name for v in Chassis.interface.inputs}
-    inputs = {k: start[k] for k in start if k in names}
-    return run_model(Chassis(**{k: v for k, v in start.items() if k not in names}), inputs, stop_time, record, step,
-                     interval)
 
 
 def road_load(v):
@@ -36,7 +29,7 @@ def balance(r):
 
 
 def test_coast_down_follows_the_road_load_equation():
-    r = run_component("chassis", {"initial_speed_m_s": 30.0}, 60.0, ENERGIES, interval=1.0)
+    r = run_component(Chassis, {"initial_speed_m_s": 30.0}, 60.0, ENERGIES, interval=1.0)
     ref = solve_ivp(lambda t, v: [-road_load(v[0]) / M_EFF], (0, 60), [30.0], t_eval=r.time, rtol=1e-10, atol=1e-10)
     assert np.max(np.abs(r["speed_m_s"] - ref.y[0])) < 2e-3 * 30.0
     assert abs(balance(r)) < 1e-9 * r["energy_kinetic_J"][0]
@@ -45,7 +38,7 @@ def test_coast_down_follows_the_road_load_equation():
 
 def test_constant_torque_reaches_the_speed_where_drive_force_equals_road_load():
     torque = 60.0
-    r = run_component("chassis", {"drive_torque_Nm": torque, "initial_speed_m_s": 20.0}, 400.0, ENERGIES, interval=1.0)
+    r = run_component(Chassis, {"drive_torque_Nm": torque, "initial_speed_m_s": 20.0}, 400.0, ENERGIES, interval=1.0)
     force = torque * P["final_drive_ratio"] * P["final_drive_efficiency"] / P["wheel_radius_m"]
     v = r["speed_m_s"][-1]
     assert road_load(v) == pytest.approx(force, rel=1e-3)
@@ -56,7 +49,7 @@ def test_constant_torque_reaches_the_speed_where_drive_force_equals_road_load():
 
 
 def test_brakes_stop_the_car_and_hold_it_on_a_grade():
-    r = run_component("chassis", {"initial_speed_m_s": 15.0, "brake_command": 0.5, "grade_rad": 0.05}, 20.0,
+    r = run_component(Chassis, {"initial_speed_m_s": 15.0, "brake_command": 0.5, "grade_rad": 0.05}, 20.0,
                       ENERGIES, interval=0.1)
     v = r["speed_m_s"]
     stop = np.argmax(v == 0.0)
@@ -67,7 +60,7 @@ def test_brakes_stop_the_car_and_hold_it_on_a_grade():
 
 def test_a_released_car_rolls_back_down_a_steep_grade():
     # holding force: rolling resistance only; on 10 % grade gravity wins
-    r = run_component("chassis", {"grade_rad": math.atan(0.1)}, 5.0, ENERGIES, interval=0.1)
+    r = run_component(Chassis, {"grade_rad": math.atan(0.1)}, 5.0, ENERGIES, interval=0.1)
     assert r["speed_m_s"][-1] < -1.0
     assert r["energy_grade_J"][-1] < 0.0
     assert abs(balance(r)) < 1e-9 * r["energy_kinetic_J"][-1]

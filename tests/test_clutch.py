@@ -7,15 +7,12 @@ import pytest
 
 from vehicle.clutch import Clutch
 
-from conftest import run_model
+from conftest import run_component
 
 RPM = math.pi / 30
 P = Clutch.interface.defaults
 
 
-def run_component(kind, start, stop_time, record, step=0.01, interval=None):
-    inputs = {k: start.pop(k) for k in list(start) if k in ("engine_torque_Nm", "transmission_speed_rad_s")}
-    return run_model(Clutch(**start), inputs, stop_time, record, step, interval)
 OUT = ["engine_speed_rad_s", "clutch_torque_Nm", "slip_speed_rad_s", "engagement", "energy_input_J", "energy_output_J",
        "energy_slip_J", "energy_damping_J", "energy_kinetic_J", "energy_elastic_J"]
 
@@ -28,7 +25,7 @@ def residual(r):
 
 
 def test_open_at_idle_the_engine_runs_free():
-    r = run_component("clutch", {"engine_torque_Nm": 0.0}, 5.0, OUT, interval=0.1)
+    r = run_component(Clutch, {"engine_torque_Nm": 0.0}, 5.0, OUT, interval=0.1)
     assert r["engagement"][-1] == 0.0
     assert r["engine_speed_rad_s"][-1] == pytest.approx(P["initial_engine_speed_rpm"] * RPM, rel=1e-12)
     assert abs(r["clutch_torque_Nm"][-1]) < 1e-9
@@ -38,7 +35,7 @@ def test_slips_at_standstill_until_its_capacity_carries_the_engine_torque():
     # the transmission is held (speed 0): the engine speeds up until the engagement's capacity equals its torque
     torque = 20.0
     start = {"engine_torque_Nm": torque, "engage_start_rpm": 850.0, "engage_full_rpm": 1200.0}
-    r = run_component("clutch", start, 30.0, OUT, interval=0.1)
+    r = run_component(Clutch, start, 30.0, OUT, interval=0.1)
     w = r["engine_speed_rad_s"][-1]
     q = (w / RPM - 850.0) / 350.0
     capacity = P["max_torque_Nm"] * q * q * (3 - 2 * q)
@@ -53,7 +50,7 @@ def test_slips_at_standstill_until_its_capacity_carries_the_engine_torque():
 def test_locks_above_the_engagement_speed():
     w = 2000 * RPM
     start = {"engine_torque_Nm": 100.0, "transmission_speed_rad_s": w, "initial_engine_speed_rpm": 2000.0}
-    r = run_component("clutch", start, 10.0, OUT, interval=0.1)
+    r = run_component(Clutch, start, 10.0, OUT, interval=0.1)
     slip = P["friction_smoothing_speed_rad_s"] * math.atanh(100.0 / P["max_torque_Nm"])  # of the smoothed law
     assert r["engagement"][-1] == 1.0
     assert r["slip_speed_rad_s"][-1] == pytest.approx(slip, rel=1e-3)
@@ -65,7 +62,7 @@ def test_locks_above_the_engagement_speed():
 def test_energy_balance_closes_through_a_launch_with_steps():
     # an engine torque step while the transmission turns slowly: slip, lock-up and damper oscillation
     start = {"engine_torque_Nm": 80.0, "transmission_speed_rad_s": 100.0}
-    r = run_component("clutch", start, 8.0, OUT, step=0.02, interval=0.02)
+    r = run_component(Clutch, start, 8.0, OUT, step=0.02, interval=0.02)
     assert np.ptp(r["slip_speed_rad_s"]) > 10.0
     assert abs(residual(r)) < 1e-9 * r["energy_input_J"][-1]
 

@@ -9,7 +9,7 @@ import pytest
 from vehicle.controller import RatioController, design_ratio_controller, plant
 from vehicle.engine import RPM
 
-from conftest import run_model
+from conftest import run_component
 
 OUT = ["ratio_command", "throttle", "target_engine_speed_rad_s", "requested_power_W", "speed_error"]
 
@@ -17,13 +17,6 @@ OUT = ["ratio_command", "throttle", "target_engine_speed_rad_s", "requested_powe
 @pytest.fixture(scope="module")
 def engine(engine_map):
     return engine_map
-
-
-def run_component(engine, start, stop_time, record, step=0.01, interval=None):
-    names = {v.name for v in RatioController.interface.inputs}
-    inputs = {k: start[k] for k in start if k in names}
-    return run_model(RatioController(engine, **{k: v for k, v in start.items() if k not in names}), inputs,
-                     stop_time, record, step, interval)
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +63,7 @@ def test_targets_the_optimal_line_and_keeps_the_command_in_range(engine, design)
     a, b, c, d = design.discrete
     start = {"controller_a": a, "controller_b": b, "controller_c": c, "controller_d": d, "accelerator_pedal": 0.5,
              "engine_speed_rad_s": 2000 * RPM, "output_speed_rad_s": 150.0, "target_filter_time_s": 0.0}
-    r = run_component(engine, start, 5.0, OUT, interval=0.1)
+    r = run_component(RatioController, start, 5.0, OUT, engine, interval=0.1)
     powers, speeds = engine.optimal_operating_line(speed_min=1200 * RPM)
     p = r["requested_power_W"][-1]
     assert r["target_engine_speed_rad_s"][-1] == pytest.approx(np.clip(np.interp(p, powers, speeds), 1200 * RPM,
@@ -78,7 +71,7 @@ def test_targets_the_optimal_line_and_keeps_the_command_in_range(engine, design)
     assert np.all((0.5 <= r["ratio_command"]) & (r["ratio_command"] <= 2.0))
     assert 0.0 < r["throttle"][-1] <= 1.0
     # released pedal: no power asked, throttle shut, the lowest target speed
-    r = run_component(engine, {**start, "accelerator_pedal": 0.0}, 1.0, OUT, interval=0.1)
+    r = run_component(RatioController, {**start, "accelerator_pedal": 0.0}, 1.0, OUT, engine, interval=0.1)
     assert r["throttle"][-1] == 0.0 and r["requested_power_W"][-1] == 0.0
     assert r["target_engine_speed_rad_s"][-1] == pytest.approx(1200 * RPM)
 

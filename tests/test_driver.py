@@ -6,7 +6,7 @@ import pytest
 from vehicle.driver import Cycle, Driver
 from vehicle.scenario import bundled_cycles, cycle_path
 
-from conftest import run_model
+from conftest import run_component
 
 OUT = ["accelerator_pedal", "brake_command", "target_speed_m_s", "target_speed_kmh", "cycle_duration_s"]
 # duration [s] and distance [km] of the cycles' README table
@@ -16,10 +16,7 @@ CYCLES = {"wltc3b": (1800, 23.266), "wltc2": (1800, 22.649), "wltc1": (1611, 11.
           "artemis_motorway": (1068, 29.545), "artemis_motorway130": (1068, 28.736)}
 
 
-def run_component(kind, start, stop_time, record, step=0.01, interval=None):
-    cycle = Cycle.load(cycle_path(start.pop("cycle", "wltc3b")))
-    inputs = {k: start.pop(k) for k in list(start) if k == "vehicle_speed_m_s"}
-    return run_model(Driver(cycle, **start), inputs, stop_time, record, step, interval)
+WLTC = Cycle.load(cycle_path("wltc3b"))
 
 
 def test_every_bundled_cycle_is_tabled():
@@ -50,8 +47,8 @@ def test_a_bad_cycle_is_refused_with_the_row(tmp_path, text, message):
 
 def test_brakes_when_too_fast_and_presses_the_pedal_when_too_slow():
     # WLTC 3b at t = 20 s: 6.6 km/h and accelerating
-    fast = run_component("driver", {"vehicle_speed_m_s": 10.0}, 20.0, OUT, interval=0.1)
-    slow = run_component("driver", {"vehicle_speed_m_s": 0.5}, 20.0, OUT, interval=0.1)
+    fast = run_component(Driver, {"vehicle_speed_m_s": 10.0}, 20.0, OUT, WLTC, interval=0.1)
+    slow = run_component(Driver, {"vehicle_speed_m_s": 0.5}, 20.0, OUT, WLTC, interval=0.1)
     assert fast["brake_command"][-1] > 0.0 and fast["accelerator_pedal"][-1] == 0.0
     assert slow["accelerator_pedal"][-1] > 0.0 and slow["brake_command"][-1] == 0.0
     for r in (fast, slow):
@@ -61,7 +58,7 @@ def test_brakes_when_too_fast_and_presses_the_pedal_when_too_slow():
 
 
 def test_holds_the_car_at_rest_before_the_trace_starts():
-    r = run_component("driver", {"vehicle_speed_m_s": 0.0}, 5.0, OUT, interval=0.1)
+    r = run_component(Driver, {"vehicle_speed_m_s": 0.0}, 5.0, OUT, WLTC, interval=0.1)
     assert np.all(r["target_speed_m_s"] == 0.0)
     assert np.all(r["accelerator_pedal"] == 0.0) and np.all(r["brake_command"] >= 0.3)
 
@@ -69,7 +66,7 @@ def test_holds_the_car_at_rest_before_the_trace_starts():
 def test_target_follows_the_trace():
     c = Cycle.load(cycle_path("udds"))
     t, v = c.times, c.speeds_m_s
-    r = run_component("driver", {"cycle": "udds"}, 100.0, OUT, interval=0.1)
+    r = run_component(Driver, {}, 100.0, OUT, Cycle.load(cycle_path("udds")), interval=0.1)
     assert np.max(np.abs(r["target_speed_m_s"] - np.interp(r.time, t, v))) < 1e-9
 
 

@@ -127,8 +127,7 @@ def test_start_values_change_the_behaviour(fmus, tmp_path, monkeypatch):
     py = Host(fmus[("planetary", "python")], name="py", start={**start, "normal_force_N": 2600.0, "n_balls": 3})
     py.step(0.01, 10)
     assert py.get("max_pressure_Pa")[0] / p0 == pytest.approx((2600.0 / 1500.0) ** (1 / 3), rel=1e-6)
-    assert any("contact tables were computed at initialisation in" in m for s, c, m in py.messages
-               if c == "logStatusWarning")
+    assert any("contact tables were computed at initialisation in" in m for m in py.log("logStatusWarning"))
 
 
 @pytest.mark.parametrize("runtime", ("native", "python"))
@@ -247,7 +246,7 @@ def test_impossible_parameters_and_external_clamping(fmus, tmp_path):
     ext.set("normal_force_command_N", 0.0)
     with pytest.raises(FMICallException):  # fmi2Discard: the step is rejected, the state kept
         ext.step(0.01)
-    assert any("must be positive" in m for s, c, m in ext.messages if c == "logStatusDiscard")
+    assert any("must be positive" in m for m in ext.log("logStatusDiscard"))
     ext.set("normal_force_command_N", 2000.0)  # (beyond the tables: tests/test_hostile.py)
     ext.step(0.01)
 

@@ -186,7 +186,7 @@ def test_a_step_that_is_not_credible_is_rejected_and_the_state_kept(fmus, runtim
     with pytest.raises(FMICallException) as err:
         h.step(1.0)
     assert err.value.status == DISCARD
-    assert any("not credible" in m or "rejected" in m for s, c, m in h.messages if c == "logStatusDiscard")
+    assert any("not credible" in m or "rejected" in m for m in h.log("logStatusDiscard"))
     assert h.get(*names) == before  # the state is the one before the step
     h.set("input_torque_Nm", 10.0)  # and the instance carries on with normal inputs
     h.step(0.01, 50)
@@ -205,12 +205,12 @@ def test_gross_slip_reports_the_true_power_ratio_flags_and_logs_it(fmus, runtime
     eff, sf, slip = h.get("efficiency", "traction_safety_factor", "gross_slip")
     assert sf < 1.0 and slip == 1.0
     assert eff < 0.5  # the variator delivers a fraction of what its contacts absorb (it read 0.877)
-    warnings = [m for s, c, m in h.messages if c == "logStatusWarning"]
+    warnings = h.log("logStatusWarning")
     assert sum("gross slip" in m for m in warnings) == 1  # said once, when it began
     h.set("input_torque_Nm", 1e5)  # more demand: more sliding, less efficiency (it rose toward 1: 0.9975)
     h.step(0.0001, 3)
     assert h.get("efficiency")[0] < eff
-    assert sum("gross slip" in m for s, c, m in h.messages if c == "logStatusWarning") == 1
+    assert sum("gross slip" in m for m in h.log("logStatusWarning")) == 1
 
 
 def test_a_cycle_run_that_breaks_its_limits_says_so():
@@ -253,16 +253,18 @@ def test_fixed_parameters_cannot_change_after_initialization(fmus, runtime):
     assert h.get("shaft_stiffness_Nm_per_rad") == [before]
 
 
-@pytest.mark.parametrize("name,value", [("cavities", 2**31 - 1), ("rollers_per_cavity", 2**31 - 1),
-                                        ("cavity_radius_m", 1e30), ("roller_inertia_kg_m2", math.nan)])
-def test_absurd_design_parameters_are_refused_at_once(fmus, name, value):
+@pytest.mark.parametrize("name,value,why", [("cavities", 2**31 - 1, "is outside the allowed range"),
+                                            ("rollers_per_cavity", 2**31 - 1, "is outside the allowed range"),
+                                            ("cavity_radius_m", 1e30, "is outside the allowed range"),
+                                            ("roller_inertia_kg_m2", math.nan, "is not a finite number")])
+def test_absurd_design_parameters_are_refused_at_once(fmus, name, value, why):
     """Defect 10: 2^31-1 rollers or cavities and a cavity radius of 1e30 m were accepted (initialization then took
     40 s); NaN inertias were ignored without a message when inertias come from geometry."""
     h = Host(fmus[("half-toroidal", "python")], initialize=False)
     h.set("inertias_from_geometry", True)
     with pytest.raises(FMICallException) as err:
         h.set(name, value)
-    assert err.value.status == ERROR and name in h.errors()[-1]
+    assert err.value.status == ERROR and f"{name} = {value:g} {why}" in h.errors()[-1]
 
 
 @pytest.mark.parametrize("runtime", ("native", "python"))
@@ -274,7 +276,7 @@ def test_a_huge_communication_step_is_rejected_not_taken_in_one(fmus, runtime):
     with pytest.raises(FMICallException) as err:
         h.step(1e7)
     assert err.value.status == DISCARD
-    assert any("internal steps" in m for s, c, m in h.messages if c == "logStatusDiscard")
+    assert any("internal steps" in m for m in h.log("logStatusDiscard"))
     assert h.get("input_speed_rad_s", "energy_input_J") == before
     h.step(0.01)
 
@@ -292,7 +294,7 @@ def test_an_external_force_beyond_the_tables_is_flagged_and_logged(tmp_path, run
     h.set("normal_force_command_N", 9000.0)
     h.step(0.01)
     assert h.get("normal_force_limited", "contact_normal_force_N") == [1.0, 4000.0]
-    assert any("normal force was limited" in m for s, c, m in h.messages if c == "logStatusWarning")
+    assert any("normal force was limited" in m for m in h.log("logStatusWarning"))
 
 
 def test_a_baseline_that_fails_late_leaves_no_files(monkeypatch, tmp_path):

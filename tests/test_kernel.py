@@ -25,7 +25,8 @@ def test_a_reordered_or_renamed_field_is_caught():
     swapped[0], swapped[1] = swapped[1], swapped[0]
     with pytest.raises(RuntimeError, match="output 0 is input_speed_rad_s in C and output_torque_Nm in Python"):
         lib.check("output", swapped)
-    with pytest.raises(RuntimeError, match="37 and 36 outputs|36 and 37 outputs"):
+    n = len(OUTPUT_NAMES)
+    with pytest.raises(RuntimeError, match=rf"\({n} and {n + 1} outputs\)"):  # the C layout's count, then Python's
         lib.check("output", [*OUTPUT_NAMES, "extra"])
 
 

@@ -80,12 +80,15 @@ def test_the_python_runtime_in_a_c_host_exits_cleanly_after_scipy(tmp_path):
     fmu = build_cvt_fmu(tmp_path / "py.fmu", "planetary", runtime="python")
     args, vr = extract(fmu, tmp_path / "x")
     cfg = Path(args[0]) / "resources"
-    env = {"CVT_FMU_CACHE": str(tmp_path / "cache")}
-    for f in cfg.glob("tables-*.cvtb"):
+    env = {"CVT_FMU_CACHE": str(tmp_path / "cache"), "FMI_HOST_VERBOSE": "1"}
+    tables = list(cfg.glob("tables-*.cvtb"))
+    assert tables
+    for f in tables:
         f.unlink()  # the FMU must compute them
     r = host_run(compile_host(tmp_path / "host"), args, vr, 5, env=env)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert r.stdout.startswith("ok")
+    assert "contact tables were computed at initialisation" in r.stdout
+    assert r.stdout.splitlines()[-1].startswith("ok")
 
 
 def test_fmpy_compiles_the_fmu_from_its_sources(native, tmp_path):

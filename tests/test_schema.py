@@ -83,4 +83,7 @@ def test_resolve_names_unknown_parameters_and_keeps_defaults():
 def test_dataclass_fields_are_checked_by_their_declaration():
     with pytest.raises(ValueError, match=r"shaft_stiffness_Nm_per_rad = 0 is outside the allowed range \(0, 1e\+08\]"):
         DynamicParameters(shaft_stiffness_Nm_per_rad=0.0)
-    assert isinstance(Variable("x_m", 1.0, "m", "A length of the part").range_text, str)
+    assert Variable("x_m", 1.0, "m", "A length of the part").range_text == "[-inf, inf]"
+    assert Variable("x_m", 1.0, "m", "A length of the part", min=0.0, max=10.0, min_open=True).range_text == "(0, 10]"
+    assert Variable("mode", 1, "1", "A choice of the part", choices=(0, 1, 2)).range_text == "one of 0, 1, 2"
+    assert Variable("on", True, "1", "A switch of the part").range_text == "true or false"

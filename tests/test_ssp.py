@@ -30,6 +30,29 @@ def test_ssp_is_valid_and_complete(us06_ssp):
     assert 'baseStepSize="0.01"' in ssd_text
 
 
+@pytest.mark.slow
+def test_libcosim_runs_the_ssp_to_the_same_fuel(us06_ssp, cycle_runs):
+    pytest.importorskip("libcosimpy")  # installed by the test extra
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    scenario, path = us06_ssp
+    log_output_level(CosimLogLevel.WARNING)
+    ex = CosimExecution.from_ssp_file(ssp_path=str(path), step_size=int(round(scenario.step_s * 1e9)))
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    engine, chassis = ex.slave_index_from_instance_name("engine"), ex.slave_index_from_instance_name("chassis")
+    ref = {v.name.decode(): v.reference for v in ex.slave_variables(engine)}
+    cref = {v.name.decode(): v.reference for v in ex.slave_variables(chassis)}
+    assert ex.simulate_until(target_time=int(round(stop_time(scenario) * 1e9)))
+    fuel, = observer.last_real_values(engine, [ref["fuel_mass_g"]])
+    distance, = observer.last_real_values(chassis, [cref["distance_m"]])
+    ours = cycle_runs["us06"][2]  # the same Jacobi scheme: measured 1.3e-6 apart
+    assert fuel == pytest.approx(ours["fuel_g"], rel=1e-4)
+    assert distance / 1e3 == pytest.approx(ours["distance_km"], rel=1e-4)
+
+
 def test_the_ssp_carries_the_contact_tables_of_its_design(us06_ssp, tmp_path):
     """No importer of the archive computes tables: the CVT FMU inside holds those of the scenario's design."""
     import io

@@ -131,5 +131,19 @@ def test_an_optuna_search_stays_within_the_ranges_and_records_every_trial(tmp_pa
     designs = tune(str(short), {"controller.crossover_rad_s": [1.0, 3.0]}, tmp_path / "optuna",
                    executor=Executor(workers=1), search="optuna", trials=3)
     assert len(designs) == 3 and all(1.0 <= d["controller.crossover_rad_s"] <= 3.0 for d in designs)
-    assert all(d["cost"] is not None for d in designs if d["status"] == "ok")
+    ok = [d for d in designs if d["status"] == "ok"]
+    assert ok and all(d["cost"] == pytest.approx(d["fuel_L_per_100km"] + 100.0 * d["engine_speed_tracking_rms"])
+                      for d in ok)  # the default weights, 1 and 1
     assert len((tmp_path / "optuna" / "designs.csv").read_text().splitlines()) == 4
+
+
+def test_bad_weights_are_refused_by_name(tmp_path, capsys):
+    from vehicle.cli import main
+
+    with pytest.raises(ValueError, match="fual is not a weight"):
+        tune("midsize_us06", {"controller.crossover_rad_s": [2.0]}, tmp_path / "t", weights={"fual": 2.0})
+    with pytest.raises(ValueError, match=r"weights\['fuel'\] = -1 is outside the allowed range \[0, inf\]"):
+        tune("midsize_us06", {"controller.crossover_rad_s": [2.0]}, tmp_path / "t", weights={"fuel": -1.0})
+    assert main(["tune", "midsize_us06", "--set", "controller.crossover_rad_s=2", "--weights", "fuel", "-o",
+                 str(tmp_path / "t")]) == 1
+    assert "--weights 'fuel': expected NAME=W" in capsys.readouterr().err

@@ -26,8 +26,9 @@ def installed(tmp_path_factory):
     (site / "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
                    check=True, capture_output=True, text=True)
-    env = {k: v for k, v in os.environ.items() if k not in ("CC", "PYTHONPATH", "CVT_FMU_TEST_CACHE")}
-    env.update(CVT_FMU_CACHE=str(tmp / "empty-cache"), PATH=f"{venv / 'bin'}:/usr/bin:/bin")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "CVT_FMU_TEST_CACHE")}
+    # no C compiler: $CC names none (cc on PATH would be found otherwise)
+    env.update(CVT_FMU_CACHE=str(tmp / "empty-cache"), PATH=f"{venv / 'bin'}:/usr/bin:/bin", CC="/nonexistent/cc")
     return venv, env, tmp / "work", wheel
 
 
@@ -51,11 +52,12 @@ def test_the_wheel_carries_the_binaries_and_the_data(installed):
 
 def test_dynamic_model_without_a_compiler(installed):
     r = run(installed, "python", "-c", """
-import cvt_fmu, shutil
+import cvt_fmu
+from cvt_fmu.csources import find_compiler
 from cvt_fmu.dynamics import DynamicCVT
 from cvt_fmu.variators import PlanetaryVariator
 assert "site-packages" in cvt_fmu.__file__, cvt_fmu.__file__
-assert shutil.which("cc") is None or True
+assert find_compiler() is None
 m = DynamicCVT(PlanetaryVariator())
 m.reset(209.4, 1.0)
 for _ in range(100):

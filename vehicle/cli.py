@@ -135,28 +135,48 @@ def _cmd_design_controller(args):
         raise ValueError("the design does not meet its targets (see above)")
 
 
-def _cmd_tune(args):
+def _points(args, what: str = "NAME"):
+    """The --set values, the --cycles and the executor of a command that runs many points (sweep, tune)."""
     from cvt_fmu.executor import Executor
 
     from .scenario import bundled_cycles
     from .sweep import parse_values
-    from .tuning import tune
 
     settings = {}
     for item in args.set or ():
         name, sep, values = item.partition("=")
         if not sep or not name.strip():
-            raise ValueError(f"--set {item!r}: expected controller.NAME=VALUES (a,b,c or start:stop:count)")
+            raise ValueError(f"--set {item!r}: expected {what}=VALUES (a,b,c or start:stop:count)")
         settings[name.strip()] = parse_values(values)
-    weights = {}
-    for item in (args.weights or "").split(","):
-        if item.strip():
-            name, _, value = item.partition("=")
-            weights[name.strip()] = float(value)
     cycles = None
     if args.cycles:
         cycles = bundled_cycles() if args.cycles == "all" else [c.strip() for c in args.cycles.split(",") if c.strip()]
-    executor = Executor(args.executor, workers=args.workers, scheduler=args.scheduler)
+    return settings, cycles, Executor(args.executor, workers=args.workers, scheduler=args.scheduler)
+
+
+def _add_points_options(p, set_metavar: str, set_help: str):
+    """The options of a command that runs many points (sweep, tune)."""
+    p.add_argument("--set", action="append", metavar=set_metavar, required=True, help=set_help)
+    p.add_argument("--cycles", metavar="C1,C2|all", help="bundled cycles (default: the scenario's)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="a local process pool (default) or dask.distributed")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--workers", type=int, help="processes (default: all CPUs)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+
+
+def _cmd_tune(args):
+    from .tuning import tune
+
+    settings, cycles, executor = _points(args, "controller.NAME")
+    weights = {}
+    for item in filter(str.strip, (args.weights or "").split(",")):
+        name, _, value = item.partition("=")
+        try:
+            weights[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--weights {item!r}: expected NAME=W with a number W (fuel=W,tracking=W)") from None
     designs = tune(args.scenario, settings, args.output, cycles, executor, args.search, args.trials, weights,
                    progress=not args.quiet)
     ok = [d for d in designs if d["status"] == "ok"]
@@ -200,21 +220,9 @@ def _cmd_optimal(args):
 
 
 def _cmd_sweep(args):
-    from cvt_fmu.executor import Executor
+    from .sweep import sweep
 
-    from .scenario import bundled_cycles
-    from .sweep import parse_values, sweep
-
-    settings = {}
-    for item in args.set or ():
-        name, sep, values = item.partition("=")
-        if not sep or not name.strip():
-            raise ValueError(f"--set {item!r}: expected NAME=VALUES (a,b,c or start:stop:count)")
-        settings[name.strip()] = parse_values(values)
-    cycles = None
-    if args.cycles:
-        cycles = bundled_cycles() if args.cycles == "all" else [c.strip() for c in args.cycles.split(",") if c.strip()]
-    executor = Executor(args.executor, workers=args.workers, scheduler=args.scheduler)
+    settings, cycles, executor = _points(args)
     rows = sweep(args.scenario, settings, args.output, cycles, args.mode, executor, progress=not args.quiet)
     failed = [r for r in rows if r["status"] != "ok"]
     print(f"{len(rows) - len(failed)} of {len(rows)} points ran  -> {Path(args.output) / 'results.csv'}")
@@ -298,35 +306,22 @@ def build_parser():
 
     p = sub.add_parser("sweep", help="run the product of scenario values over cycles (local pool or Dask cluster)")
     p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
-    p.add_argument("--set", action="append", metavar="NAME=VALUES", required=True,
-                   help="a scenario value to sweep, by dotted name: a,b,c or start:stop:count (repeatable)")
-    p.add_argument("--cycles", metavar="C1,C2|all", help="bundled cycles (default: the scenario's)")
+    _add_points_options(p, "NAME=VALUES", "a scenario value to sweep, by dotted name: a,b,c or start:stop:count "
+                        "(repeatable)")
     p.add_argument("--mode", choices=("quasi-static", "cosim"), default="quasi-static",
                    help="quasi-static (default: milliseconds a point) or co-simulation")
-    p.add_argument("--executor", choices=("local", "dask"), default="local",
-                   help="a local process pool (default) or dask.distributed")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler (default: a LocalCluster)")
-    p.add_argument("--workers", type=int, help="processes (default: all CPUs)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("-o", "--output", required=True, metavar="DIR")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("tune", help="design, check and co-simulate ratio-controller designs over cycles (a grid or "
                        "an Optuna search)")
     p.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
-    p.add_argument("--set", action="append", metavar="controller.NAME=VALUES", required=True,
-                   help="a controller target or parameter to vary: a,b,c or start:stop:count (repeatable)")
-    p.add_argument("--cycles", metavar="C1,C2|all", help="bundled cycles (default: the scenario's)")
+    _add_points_options(p, "controller.NAME=VALUES", "a controller target or parameter to vary: a,b,c or "
+                        "start:stop:count (repeatable)")
     p.add_argument("--search", choices=("grid", "optuna"), default="grid", help="every combination (default) or an "
                    "Optuna study within the ranges")
     p.add_argument("--trials", type=int, default=20, help="designs an Optuna study tries (default %(default)s)")
     p.add_argument("--weights", metavar="fuel=W,tracking=W", help="the cost: W_fuel L/100 km + W_tracking tracking "
                    "RMS %% (default 1 and 1)")
-    p.add_argument("--executor", choices=("local", "dask"), default="local")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler (default: a LocalCluster)")
-    p.add_argument("--workers", type=int, help="processes (default: all CPUs)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("-o", "--output", required=True, metavar="DIR")
     p.set_defaults(func=_cmd_tune)
 
     p = sub.add_parser("design-controller", help="design the ratio controller (python-control) and print margins")

@@ -144,13 +144,13 @@ def optimal_ratio(scenario: Scenario | str, speeds: int = 100, *, max_engine_acc
         scenario = load_scenario(scenario)
     if not (isinstance(speeds, int) and 2 <= speeds <= 2000):
         raise ValueError(f"speeds = {speeds!r} is outside the allowed range [2, 2000]")
+    if not max_engine_acceleration_rpm_per_s > 0:
+        raise ValueError(f"max_engine_acceleration_rpm_per_s = {max_engine_acceleration_rpm_per_s!r} must be "
+                         "positive (inf: no bound)")
     tr = trace(scenario, "cvt", scenario.quasi_static_substeps, opmap, executor)
     line = strategy_ratio(tr)
     ctl = tr.params["controller"]
     grid = np.linspace(ctl["min_engine_speed_rpm"], ctl["max_engine_speed_rpm"], speeds) * RPM
-    if not max_engine_acceleration_rpm_per_s > 0:
-        raise ValueError(f"max_engine_acceleration_rpm_per_s = {max_engine_acceleration_rpm_per_s!r} must be "
-                         "positive (inf: no bound)")
     schedule, counts = optimal_schedule(tr, candidate_ratios(tr, grid, line), max_engine_acceleration_rpm_per_s * RPM,
                                         line)
     setup = {"engine_speeds": speeds, "band_rpm": [ctl["min_engine_speed_rpm"], ctl["max_engine_speed_rpm"]],

@@ -71,7 +71,6 @@ class Trace:
     wheel_energy: dict        # [J] per interval: kinetic, aero, rolling, grade
     output_speed: np.ndarray  # [rad/s] final-drive input (transmission output) mean speed per interval
     output_torque: np.ndarray  # [N m] at the transmission output (its output disc's inertia torque included)
-    fd_loss: np.ndarray       # [J] final-drive loss per interval, with the drivetrain carrying the wheel power
     moving: np.ndarray        # bool: the car moves in the interval
     output_inertia: np.ndarray  # [N m] the part of output_torque that accelerates the CVT's output disc
     opmap: OperatingMap | None = None  # the CVT's operating map (the traction CVT only)
@@ -141,7 +140,7 @@ def trace(scenario: Scenario, variant: str = "cvt", substeps: int = 1, opmap: Op
         t_out = t_out + inertia_out
         opmap = opmap or cvt_operating_map(scenario, executor)
     return Trace(scenario, variant, dt, fine[:-1], v0, v1, params, scenario.engine_map(), energy, w_out, t_out,
-                 np.abs(p_fd - p_wheel) * dt, moving, inertia_out, opmap if variant == "cvt" else None)
+                 moving, inertia_out, opmap if variant == "cvt" else None)
 
 
 @functools.lru_cache(maxsize=32)
@@ -297,16 +296,20 @@ def inertia_torque(tr: Trace, engine_speed: np.ndarray, input_speed: np.ndarray)
     """Inertia torque [N m] at the engine over each interval: the engine and flywheel at the engine speed, the
     clutch disc and the transmission's input at the input speed (forward differences of the interval speeds)."""
     j_e, j_in = tr.inertias
-    fwd = lambda w: np.diff(w, append=w[-1:]) / tr.dt  # noqa: E731
-    return j_e * fwd(engine_speed) + j_in * fwd(input_speed)
+    return j_e * _rate(engine_speed, tr.dt) + j_in * _rate(input_speed, tr.dt)
 
 
-def _inertia_power(tr, w_e, w_in, braking, mid):
-    """Power [W] of the inertia torques at the mid-interval speeds (the engine's share where it is not at closed
-    throttle: there the brakes absorb the difference)."""
+def _rate(w, dt):
+    """Forward difference of the interval speeds [rad/s^2]."""
+    return np.diff(w, append=w[-1:]) / dt
+
+
+def _inertia_power(tr, w_e, w_in):
+    """Power [W] of the inertia torques at the mid-interval speeds: their work is exactly the change of the
+    kinetic energy."""
     j_e, j_in = tr.inertias
-    fwd = lambda w: np.diff(w, append=w[-1:]) / tr.dt  # noqa: E731
-    return np.where(braking, 0.0, j_e * fwd(w_e) * mid(w_e) + j_in * fwd(w_in) * mid(w_in))
+    mid = lambda w: 0.5 * (w + np.append(w[1:], w[-1]))  # noqa: E731
+    return j_e * _rate(w_e, tr.dt) * mid(w_e) + j_in * _rate(w_in, tr.dt) * mid(w_in)
 
 
 # ------------------------------------------------------------------------------------------- the strategy
@@ -324,13 +327,15 @@ def strategy_ratio(tr: Trace, iterations: int = 2) -> np.ndarray:
     lo, hi = ctl["ratio_min"], ctl["ratio_max"]
     power = np.maximum(tr.output_torque * tr.output_speed, 0.0) / 0.9
     ratio, speed_efficiency, actual = np.full_like(tr.dt, lo), 1.0, None
-    for _ in range(iterations):
+    for k in range(iterations):
         w_opt = np.interp(power, controller.powers, controller.opt_speeds)
         target = _lag(w_opt, tr.dt, ctl["target_filter_time_s"], controller.w_min)
         ratio = np.clip(tr.output_speed / (target * speed_efficiency), lo, hi)
         if tr.variant == "cvt":
             ratio = _rate_limited(ratio, tr.dt, tr.params["tilt_rate"])
             actual = ratio * speed_efficiency
+        if k == iterations - 1:
+            break  # the schedule's own points are the evaluation's (evaluate_schedule)
         pts = interval_points(tr, ratio, actual, full=False)
         power = np.maximum(pts["engine_torque"] * pts["engine_speed"], 0.0)
         if tr.variant == "cvt":
@@ -424,14 +429,14 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
     inertia = inertia_torque(tr, w_e, w_in)
     t_e = pts["engine_torque"] + np.where(pts["braking"], 0.0, inertia)
     fuel_rate = engine_fuel(tr, w_e, t_e)
-    # the inertia torques' work at the mid-interval speeds: exactly the change of the kinetic energy
-    mid = lambda w: 0.5 * (w + np.append(w[1:], w[-1]))  # noqa: E731
+    # the engine supplies the inertia power except at closed throttle, where the brakes absorb the difference
+    inertia_power = _inertia_power(tr, w_e, w_in)
     en = tr.params["engine"]
     fuel_g = float(np.sum(fuel_rate * dt))
-    work = float(np.sum((pts["engine_torque"] * w_e + _inertia_power(tr, w_e, w_in, pts["braking"], mid)) * dt))
+    work = float(np.sum((pts["engine_torque"] * w_e + np.where(pts["braking"], 0.0, inertia_power)) * dt))
     wheel_power = tr.wheel_power
     carried = pts["carried_wheel_power"]
-    released = np.where(pts["braking"], _inertia_power(tr, w_e, w_in, ~pts["braking"], mid), 0.0)
+    released = np.where(pts["braking"], inertia_power, 0.0)
     brakes = np.where(tr.moving, np.maximum(carried - wheel_power - released, 0.0), 0.0) * dt
     slip = pts["input_torque"] * np.maximum(w_e - w_in, 0.0) * dt * (pts["input_torque"] > 0)
     eta = tr.params["chassis"]["final_drive_efficiency"]

@@ -24,7 +24,7 @@ from .build import fmu_path
 from .chassis import Chassis
 from .clutch import Clutch
 from .controller import RatioController, design_ratio_controller
-from .engine import RPM
+from .engine import RPM, Engine
 from .master import Component, System, simulate
 from .plots import plot_study
 from .scenario import CONTROLLER_DESIGN_KEYS, Scenario, bundled, load_scenario
@@ -200,7 +200,7 @@ def summarise(scenario, variant, result):
     f = {k: result.values[k][-1] for k in result.values}
     e0 = {k: result.values[k][0] for k in result.values}
     dist_km = f["chassis.distance_m"] / 1e3
-    density = float(scenario.engine.get("fuel_density_kg_per_L", 0.749))
+    density = Engine.interface.resolve(scenario.engine_parameters)["fuel_density_kg_per_L"]
     fuel_g = f["engine.fuel_mass_g"]
     per_km = fuel_g / dist_km if dist_km > 1e-3 else math.nan  # [g/km]; undefined before the car moves
     trans_losses = ({"cvt_slip": "energy_slip_J", "cvt_spin": "energy_spin_J", "cvt_bearing": "energy_bearing_J",

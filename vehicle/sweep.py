@@ -100,8 +100,10 @@ def _run_point(job):
 
 
 def _design_key(s: Scenario) -> str:
-    """What a point's CVT map depends on: the CVT, the engine map (its torque range) and the controller's band."""
-    return json.dumps([s.variator, s.cvt_parameters, s.engine_map_files, s.controller], sort_keys=True, default=str)
+    """What a point's CVT map depends on: the CVT, the engine and its map (the torque range, displacement
+    included) and the controller's band."""
+    return json.dumps([s.variator, s.cvt_parameters, s.engine, s.engine_map_files, s.controller], sort_keys=True,
+                      default=str)
 
 
 def _prepare(scenarios, mode, executor):

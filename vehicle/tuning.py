@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cvt_fmu._checks import check_range
 from cvt_fmu.executor import Executor
 
 from .engine import RPM
@@ -369,7 +370,13 @@ def tune(scenario: Scenario | str, settings: dict, out_dir, cycles=None, executo
         raise ValueError("nothing to tune: give at least one --set controller.NAME=VALUES")
     if search not in ("grid", "optuna"):
         raise ValueError(f"search = {search!r} is not one of grid, optuna")
+    unknown = sorted(set(weights or {}) - {"fuel", "tracking"})
+    if unknown:
+        raise ValueError(f"weights: {', '.join(unknown)} is not a weight; the cost weighs fuel and tracking "
+                         "(fuel=W,tracking=W)")
     weights = {"fuel": 1.0, "tracking": 1.0, **(weights or {})}
+    for name, w in weights.items():
+        check_range(f"weights[{name!r}]", w, 0.0)
     names = list(settings)
     executor = executor or Executor()
     out = Path(out_dir)
@@ -379,11 +386,15 @@ def tune(scenario: Scenario | str, settings: dict, out_dir, cycles=None, executo
     else:
         designs = _optuna(scenario, settings, out, cycles, executor, trials, weights, seed)
     for d in designs:
-        d["cost"] = (weights["fuel"] * d["fuel_L_per_100km"] + weights["tracking"] * 100.0
-                     * d["engine_speed_tracking_rms"]) if d["status"] == "ok" else None
+        d["cost"] = _cost(d, weights) if d["status"] == "ok" else None
     _write_designs(out, names, designs)
     plot_pareto(designs, names, out / "pareto.png")
     return designs
+
+
+def _cost(design: dict, weights: dict) -> float:
+    """The cost of a co-simulated design: W_fuel fuel [L/100 km] + W_tracking engine-speed tracking RMS [%]."""
+    return weights["fuel"] * design["fuel_L_per_100km"] + weights["tracking"] * 100.0 * design["engine_speed_tracking_rms"]
 
 
 def _optuna(scenario, settings, out, cycles, executor, trials, weights, seed):
@@ -402,9 +413,7 @@ def _optuna(scenario, settings, out, cycles, executor, trials, weights, seed):
         values = {n: trial.suggest_float(n, lo, hi) for n, (lo, hi) in ranges.items()}
         d = _design_row(scenario, values)
         designs.append(_evaluate_designs(scenario, [d], out, cycles, executor, False)[0])
-        if d["status"] != "ok":
-            return math.inf
-        return weights["fuel"] * d["fuel_L_per_100km"] + weights["tracking"] * 100.0 * d["engine_speed_tracking_rms"]
+        return _cost(d, weights) if d["status"] == "ok" else math.inf
 
     study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
     study.optimize(objective, n_trials=trials)

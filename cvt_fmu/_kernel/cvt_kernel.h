@@ -74,6 +74,8 @@ typedef struct CvtModel CvtModel;
 
 /* name of item i of a layout kind, NULL past the end */
 const char *cvt_layout(int kind, int i);
+/* 1 when `names` (n bytes, comma-separated, not terminated) are exactly the kind's names in order */
+int cvt_layout_matches(int kind, const char *names, size_t n);
 /* sizeof(CvtModel): the caller allocates the model */
 size_t cvt_model_size(void);
 /* build a model from a tables container (kept alive by the caller), the design scalars, the parameters and, for

@@ -88,6 +88,19 @@ const char *cvt_layout(int kind, int i) {
     return lists[kind][i];
 }
 
+int cvt_layout_matches(int kind, const char *names, size_t n) {
+    size_t at = 0;
+    int i;
+    const char *want;
+    if (names == NULL) return 0;
+    for (i = 0; (want = cvt_layout(kind, i)) != NULL; i++) {
+        size_t w = strlen(want);
+        if (at + w > n || strncmp(names + at, want, w) != 0 || (at + w < n && names[at + w] != ',')) return 0;
+        at += w + 1;
+    }
+    return i > 0 && at == n + 1;
+}
+
 size_t cvt_model_size(void) { return sizeof(CvtModel); }
 
 /* ---------------------------------------------------------------- interpolation helpers */
@@ -779,14 +792,9 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
     if (cvtb_open(&f, tables, size, err, sizeof(err)) != 0) { snprintf(msg, len, "contact tables: %s", err); return 1; }
     if ((grid = block(&f, "tables.grid", CVT_N_GRID, msg, len)) == NULL) return 1;
     {   /* the grid's names must be this kernel's, in its order */
-        size_t n, at = 0;
+        size_t n;
         const char *names = (const char *)cvtb_find(&f, "tables.grid_names", CVTB_BYTES, &n);
-        for (i = 0; names != NULL && i < CVT_N_GRID; i++) {
-            size_t w = strlen(GRID_NAMES[i]);
-            if (at + w > n || strncmp(names + at, GRID_NAMES[i], w) != 0 || (at + w < n && names[at + w] != ',')) break;
-            at += w + 1;
-        }
-        if (names == NULL || i < CVT_N_GRID || at != n + 1) {
+        if (!cvt_layout_matches(CVT_LAYOUT_GRID, names, n)) {
             snprintf(msg, len, "the tables' grid layout does not match this kernel (tables written by another version)");
             return 1;
         }

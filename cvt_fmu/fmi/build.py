@@ -14,6 +14,7 @@ Two runtimes share the FMI layer (``c/fmi2.c``):
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import os
@@ -85,12 +86,18 @@ class FmuSpec:
 def runtime_package(package: str) -> str:
     """Name under which a project package travels inside a Python-runtime FMU: keyed on the content of the
     project's Python files, so that two FMUs built from different code never share a module in one process."""
+    return f"_{package.replace('_', '')}_{_python_sources_hash()}"
+
+
+@functools.cache
+def _python_sources_hash() -> str:
+    """Hash of the project's Python files (the code this process imported: once per process)."""
     root = csources.ROOT.parent
     h = hashlib.sha256()
     for name in ("cvt_fmu", "vehicle"):
         for f in sorted((root / name).rglob("*.py")):
             h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())
-    return f"_{package.replace('_', '')}_{h.hexdigest()[:10]}"
+    return h.hexdigest()[:10]
 
 
 def zig_available() -> bool:

@@ -44,10 +44,9 @@ static int map_variables(Instance *inst, CvtData *d, int kind, int n, int *index
 
 static int cvt_create(Instance *inst, char *msg, size_t len) {
     CvtData *d = (CvtData *)inst_alloc(inst, sizeof(CvtData));
-    size_t n, at = 0;
+    size_t n, n_design;
     const char *tables, *names;
     char path[256];
-    int i;
     if (d == NULL) { snprintf(msg, len, "out of memory"); return 1; }
     memset(d, 0, sizeof(*d));
     inst->model = d;
@@ -58,15 +57,9 @@ static int cvt_create(Instance *inst, char *msg, size_t len) {
     d->speed = inst_find(inst, "initial_input_speed_rad_s");
     d->ratio = inst_find(inst, "initial_ideal_ratio");
     if (d->speed < 0 || d->ratio < 0) { snprintf(msg, len, "the FMU has no initial speed and ratio parameters"); return 1; }
-    d->design = (const double *)cvtb_find(&inst->config, "cvt.design", CVTB_FLOAT64, &n);
+    d->design = (const double *)cvtb_find(&inst->config, "cvt.design", CVTB_FLOAT64, &n_design);
     names = (const char *)cvtb_find(&inst->config, "cvt.design_names", CVTB_BYTES, &n);
-    for (i = 0; names != NULL && i < CVT_N_DESIGN; i++) {  /* comma-separated, in the kernel's order */
-        const char *want = cvt_layout(CVT_LAYOUT_DESIGN, i);
-        size_t w = strlen(want);
-        if (at + w > n || strncmp(names + at, want, w) != 0 || (at + w < n && names[at + w] != ',')) break;
-        at += w + 1;
-    }
-    if (d->design == NULL || names == NULL || i < CVT_N_DESIGN || at != n + 1) {
+    if (d->design == NULL || n_design != CVT_N_DESIGN || !cvt_layout_matches(CVT_LAYOUT_DESIGN, names, n)) {
         snprintf(msg, len, "the FMU's design scalars do not match this kernel (built by another version)");
         return 1;
     }

@@ -311,13 +311,15 @@ static int py_step(Instance *inst, double t, double dt, char *msg, size_t len) {
     if ((r = call(d, d->step, args, "the model's step", msg, len)) != NULL) {
         PyObject *code = py.TupleGetItem(r, 0);
         long c = code != NULL ? py.LongAsLong(code) : -1;
-        if (c == STEP_OK) rc = store_outputs(inst, d, py.TupleGetItem(r, 1), msg, len) ? STEP_ERROR : STEP_OK;
-        if (c == STEP_OK && rc == STEP_OK && py.TupleSize(r) == 3) {
-            const char *warning = py.UnicodeAsUTF8(py.TupleGetItem(r, 2));
-            if (warning != NULL) inst_log(inst, fmi2Warning, "logStatusWarning", "t = %g s: %s", t + dt, warning);
-            else py.ErrClear();
-        }
-        else rc = (int)code_result(r, msg, len);
+        if (c == STEP_OK) {
+            rc = store_outputs(inst, d, py.TupleGetItem(r, 1), msg, len) ? STEP_ERROR : STEP_OK;
+            if (rc == STEP_OK && py.TupleSize(r) == 3) {
+                const char *warning = py.UnicodeAsUTF8(py.TupleGetItem(r, 2));
+                if (warning != NULL) inst_log(inst, fmi2Warning, "logStatusWarning", "t = %g s: %s", t + dt, warning);
+                else py.ErrClear();
+            }
+        } else
+            rc = (int)code_result(r, msg, len);
         py.DecRef(r);
     }
     py.GILStateRelease(gil);

@@ -67,6 +67,13 @@ static char *copy_string(const Instance *inst, const char *s) {
     return p;
 }
 
+/* the instance cannot go on until fmi2Reset (or a state restored): why, for the calls that follow */
+static void fail(Instance *inst, const char *why) {
+    inst_free(inst, inst->failure);
+    inst->failure = copy_string(inst, why);
+    inst->state = STATE_ERROR;
+}
+
 int inst_find(const Instance *inst, const char *name) {
     int i;
     for (i = 0; i < inst->nvars; i++)
@@ -138,6 +145,10 @@ static int check_value(const Variable *v, double x, char *msg, size_t len) {
     if (v->type == VAR_BOOLEAN || v->type == VAR_STRING) return 1;
     if (v->type == VAR_INTEGER && v->nchoices > 0) {
         int k;
+        if (!(x > -2147483648.0 && x < 2147483648.0) || x != floor(x)) {  /* (int)x is defined only for these */
+            snprintf(msg, len, "%s = %g is not one of the allowed values (see the modelDescription)", v->name, x);
+            return 0;
+        }
         for (k = 0; k < v->nchoices; k++) if (v->choices[k] == (int)x) return 1;
         snprintf(msg, len, "%s = %d is not one of the allowed values (see the modelDescription)", v->name, (int)x);
         return 0;
@@ -368,15 +379,12 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     if (inst->state != STATE_INIT)
         return wrong_state(inst, "fmi2ExitInitializationMode", "it follows fmi2EnterInitializationMode");
     if (inst->backend->initialize(inst, msg, sizeof(msg)) != 0) {
-        inst->state = STATE_ERROR;
-        inst_free(inst, inst->failure);
-        inst->failure = copy_string(inst, msg);
+        fail(inst, msg);
         return refuse(inst, "fmi2ExitInitializationMode", "the model cannot be initialised: %s", msg);
     }
     for (i = 0; i < inst->nvars; i++)
         if (inst->vars[i].causality == CAUSALITY_OUTPUT && !isfinite(inst->values[i])) {
-            inst->state = STATE_ERROR;
-            inst->failure = copy_string(inst, "non-finite initial output");
+            fail(inst, "non-finite initial output");
             return refuse(inst, "fmi2ExitInitializationMode", "the initial output %s = %g is not finite",
                           inst->vars[i].name, inst->values[i]);
         }
@@ -543,7 +551,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real dt, fmi2Boolean noSe
     if (inst == NULL) return fmi2Error;
     if (inst->state == STATE_ERROR)
         return refuse(inst, "fmi2DoStep", "the model was not initialised (%s)", inst->failure ? inst->failure : "");
-    if (inst->state != STATE_STEP)
+    if (inst->state != STATE_STEP || !inst->built)  /* (a restored state may claim the step mode without a model) */
         return wrong_state(inst, "fmi2DoStep", "steps are taken after fmi2ExitInitializationMode and before fmi2Terminate");
     if (!isfinite(t) || !isfinite(dt) || !(dt > 0.0))
         return refuse(inst, "fmi2DoStep", "currentCommunicationPoint = %g, communicationStepSize = %g: the step must "
@@ -558,8 +566,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real dt, fmi2Boolean noSe
     if (rc != STEP_OK) return refuse(inst, "fmi2DoStep", "t = %g s: %s", t, msg);
     for (i = 0; i < inst->nvars; i++)
         if (inst->vars[i].causality == CAUSALITY_OUTPUT && !isfinite(inst->values[i])) {
-            inst->state = STATE_ERROR;
-            inst->failure = copy_string(inst, "a step produced a non-finite output");
+            fail(inst, "a step produced a non-finite output");
             return refuse(inst, "fmi2DoStep", "t = %g s: the output %s = %g is not finite", t, inst->vars[i].name,
                           inst->values[i]);
         }
@@ -743,13 +750,13 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
         inst->built = 0;
     }
     if (rebuild && inst->backend->initialize(inst, msg, sizeof(msg)) != 0) {
-        inst->state = STATE_ERROR;
+        fail(inst, msg);
         return refuse(inst, "fmi2SetFMUstate", "the model of the saved state cannot be built: %s", msg);
     }
     if (s->built) {
         inst->built = 1;
         if (inst->backend->set_state(inst, s->blob, s->blob_size, msg, sizeof(msg)) != 0) {
-            inst->state = STATE_ERROR;
+            fail(inst, msg);
             return refuse(inst, "fmi2SetFMUstate", "%s", msg);
         }
         memcpy(inst->values, s->values, inst->nvars * sizeof(double));  /* the outputs as they were saved */
