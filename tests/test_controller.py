@@ -70,10 +70,30 @@ def test_targets_the_optimal_line_and_keeps_the_command_in_range(engine, design)
                                                                          4500 * RPM))
     assert np.all((0.5 <= r["ratio_command"]) & (r["ratio_command"] <= 2.0))
     assert 0.0 < r["throttle"][-1] <= 1.0
-    # released pedal: no power asked, throttle shut, the lowest target speed
+    # released pedal: the closed-throttle power asked, throttle shut, the lowest target speed
     r = run_component(RatioController, {**start, "accelerator_pedal": 0.0}, 1.0, OUT, engine, interval=0.1)
-    assert r["throttle"][-1] == 0.0 and r["requested_power_W"][-1] == 0.0
+    assert r["throttle"][-1] == 0.0
+    assert r["requested_power_W"][-1] == pytest.approx(engine.closed_throttle_torque(1200 * RPM) * 1200 * RPM)
     assert r["target_engine_speed_rad_s"][-1] == pytest.approx(1200 * RPM)
+
+
+def test_the_engine_torque_is_continuous_in_the_pedal(engine, design):
+    """From a released pedal (closed throttle) the torque rises continuously: a light pedal modulates the engine
+    braking, and the pedal's power at the present speed is what the engine delivers."""
+    a, b, c, d = design.discrete
+    w_e = 2000 * RPM
+    start = {"controller_a": a, "controller_b": b, "controller_c": c, "controller_d": d,
+             "engine_speed_rad_s": w_e, "output_speed_rad_s": 150.0}
+    m = engine
+    t_ct, t_wot = m.closed_throttle_torque(w_e), m.full_load_torque(w_e)
+    torques = []
+    for pedal in (0.0, 1e-4, 1e-3, 0.01, 0.02):
+        r = run_component(RatioController, {**start, "accelerator_pedal": pedal}, 0.1, OUT, engine, interval=0.1)
+        torques.append(t_ct + r["throttle"][-1] * (t_wot - t_ct))  # the engine's torque at that throttle
+    steps = np.diff(torques)
+    assert torques[0] == t_ct and np.all(steps > 0.0)
+    assert steps[0] < 0.05  # a touch of the pedal: a touch of torque, not the jump to zero load
+    assert torques[-1] < 0.0 < torques[-1] - t_ct  # still engine braking, lighter
 
 
 def test_parameters_are_checked(engine):

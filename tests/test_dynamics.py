@@ -160,6 +160,29 @@ def test_clamping_laws():
     assert np.array_equal(ext.state, state)  # a rejected step leaves the state unchanged
 
 
+@pytest.mark.parametrize("torque", [8.9, 24.0])
+def test_between_load_nodes_the_losses_follow_the_steady_solver(torque):
+    """Under a clamping law the contact tables hold 5 log-spaced normal forces; at the geometric middle between two
+    the model settles to the steady solution at its normal force (measured: spin +5.2 % and +1.9 %, slip -3.2 % and
+    -0.4 %; a combination of the corners' forces and moments themselves gave +52 % in spin)."""
+    v = PlanetaryVariator()
+    model = DynamicCVT(v, DynamicParameters(clamping_mode=Clamping.CAM, cam_preload_N=500.0, cam_gain_N_per_Nm=60.0,
+                                            normal_force_min_N=400.0, normal_force_max_N=5000.0))
+    nodes = model.parameters.table_forces_N
+    model.reset(W, 1.0)
+    run(model, 20.0, 0.02, torque, W, 1.0)
+    o = model.outputs
+    fn = o["contact_normal_force_N"]
+    k = np.searchsorted(nodes, fn)
+    assert math.log(fn / nodes[k - 1]) == pytest.approx(math.log(nodes[k] / fn), rel=0.02)  # in the middle
+    op = steady_state(v, o["input_speed_rad_s"], fn, tilt_angle_rad=o["tilt_angle_rad"], input_torque_Nm=torque,
+                      quadrature=Quadrature(48, 48))
+    assert o["loss_spin_W"] == pytest.approx(op.power_loss.spin, rel=0.06)
+    assert o["loss_slip_W"] == pytest.approx(op.power_loss.slip, rel=0.04)
+    assert o["efficiency"] == pytest.approx(op.efficiency, abs=1e-3)
+    assert o["max_pressure_Pa"] == pytest.approx(op.max_pressure_Pa, rel=1e-3)
+
+
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
 def test_non_finite_inputs_are_rejected(models, bad):
     model = models["planetary"]

@@ -11,6 +11,8 @@ from vehicle import quasi_static
 from vehicle.quasistatic import trace
 from vehicle.scenario import bundled_cycles, load_scenario
 
+from conftest import run_component
+
 CYCLES = bundled_cycles()
 
 
@@ -83,52 +85,66 @@ def test_the_cycle_command_writes_the_summary_schema(tmp_path):
     assert (tmp_path / "qs" / "cvt_quasi_static.csv").stat().st_size > 1000
 
 
-# within 1.5 % with each of the trace's seconds in three parts; at 1 s the co-simulated driver's sub-second power
-# swings, which a backward model on the trace cannot see, cost the two most transient cycles' co-simulation 0.7 and
-# 1.0 % of the fuel and put them 1.6 and 1.7 % above it (docs/studies.md, measured)
-TOLERANCE_1S = {c: 0.015 for c in CYCLES} | {"artemis_urban": 0.02, "us06": 0.02}
-
-# the final-drive loss is a fixed fraction of |power|, and the co-simulated driver's sub-second swings between
-# traction and engine braking add |power| that a 1 Hz trace has not: summed at 0.1 s the wheel's |power| is 4.4 %
-# (WLTC 1), 2.1 % (JC08), 1.2 % (WLTC 3b) above its sum over 1 s (measured); the loss differs by 1.0 to 6.7 %
-ITEM_TOLERANCE = {"engine_work": 0.03, "aerodynamic_drag": 0.03, "rolling_resistance": 0.03, "cvt_bearing": 0.03,
-                  "final_drive": 0.08}
+# the items the quasi-static run has (the dampers' losses are dynamic only), each within 3 % of the co-simulation's
+# (of the item, or of 2 % of the engine work for the small ones; measured at 1 s: 2.7 % at most, the clutch's slip
+# on NEDC (JC08 2.4 %), the brakes 0.5-2.0 %, every other item within 1.6 %)
+ITEMS = ("fuel", "engine_work", "engine_losses", "clutch_slip", "cvt_slip", "cvt_spin", "cvt_bearing", "final_drive",
+         "aerodynamic_drag", "rolling_resistance", "brakes")
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("cycle", CYCLES)
 def test_fuel_and_energies_agree_with_the_co_simulation(cycle_runs, cycle):
+    """The default (the trace's 1 s intervals) and three parts per second, against the traction-CVT car's
+    co-simulation: fuel within 1.5 % (measured at 1 s: -1.05 % on US06 at most), every item within 3 %."""
     scenario, _, cosim = cycle_runs[cycle]
     fine = quasi_static(scenario, substeps=3).summary
     assert fine["fuel_L_per_100km"] == pytest.approx(cosim["fuel_L_per_100km"], rel=0.015)
     qs = quasi_static(scenario).summary
-    assert qs["fuel_L_per_100km"] == pytest.approx(cosim["fuel_L_per_100km"], rel=TOLERANCE_1S[cycle])
+    assert qs["fuel_L_per_100km"] == pytest.approx(cosim["fuel_L_per_100km"], rel=0.015)
     work = cosim["energy_kJ"]["engine_work"]
-    for item, tolerance in ITEM_TOLERANCE.items():
-        # within a fraction of the item (or of 2 % of the engine work, for the small ones)
-        assert abs(qs["energy_kJ"][item] - cosim["energy_kJ"][item]) <= tolerance * max(cosim["energy_kJ"][item],
-                                                                                        0.02 * work), item
+    for item in ITEMS:
+        assert abs(qs["energy_kJ"][item] - cosim["energy_kJ"][item]) <= 0.03 * max(cosim["energy_kJ"][item],
+                                                                                   0.02 * work), item
 
 
-def test_light_engine_braking_burns_the_fuel_of_a_modulated_pedal(wltc):
-    """Between closed throttle and zero torque, above the cut-off speed, the fuel is at most the mix of cut-off
-    and zero load (linear in the torque), and never more than the steady point; below the cut-off speed it is the
-    steady point."""
+@pytest.mark.slow
+@pytest.mark.parametrize("cycle", ("wltc3b", "us06", "artemis_urban"))
+def test_the_baselines_agree_with_their_co_simulation(cycle):
+    """The ideal CVT at the default 1 s, the six-speed with each second in three parts (at 1 s its shift timing and
+    the co-simulated driver's sub-second corrections put Artemis urban 2.4 % low; docs/studies.md)."""
+    from vehicle.study import run_variant, summarise
+
+    scenario = load_scenario(f"midsize_{cycle}")
+    for variant, substeps in (("ideal_cvt", 1), ("stepped", 3)):
+        cosim = summarise(scenario, variant, run_variant(scenario, variant))
+        qs = quasi_static(scenario, variant, substeps=substeps)
+        assert qs.fuel_L_per_100km == pytest.approx(cosim["fuel_L_per_100km"], rel=0.015), variant
+
+
+def test_light_engine_braking_burns_what_the_co_simulated_engine_burns(wltc):
+    """Between closed throttle and zero torque the fuel is the engine model's at the throttle giving that torque
+    (the controller's throttle is continuous in the pedal); at closed throttle it is cut off above the cut-off
+    speed only."""
+    from vehicle.engine import Engine
     from vehicle.quasistatic import engine_fuel
 
     tr = trace(wltc, "stepped")
     m, rpm = tr.engine_map, np.pi / 30
     w = np.array([1500.0 * rpm, 1000.0 * rpm])  # above and below the 1100 rpm cut-off speed
-    t_ct = m.closed_throttle_torque(w)
+    t_ct, t_wot = m.closed_throttle_torque(w), np.interp(w, m.full_load_speeds, m.full_load_torques)
     share = np.array([0.0, 0.25, 0.5, 0.9, 1.0])
     torque = t_ct[:, None] * (1.0 - share[None, :])  # from closed throttle to zero
     fuel = engine_fuel(tr, w[:, None], torque)
-    steady = m.fuel_rate_and_slope(np.broadcast_to(w[:, None], torque.shape), torque)[0]
-    idle = m.fuel_rate_and_slope(w, np.zeros(2))[0]
-    assert np.all(fuel[0] <= idle[0] * share + 1e-12) and np.all(fuel[0] <= steady[0] + 1e-12)
-    assert fuel[0, 0] == 0.0 and fuel[0, -1] == pytest.approx(idle[0])  # cut off at closed throttle; zero load
-    assert np.any(fuel[0] < steady[0] - 1e-3)  # the steady light throttle burns more somewhere
-    assert np.allclose(fuel[1], steady[1])  # no cut-off below its speed
+    for i in range(2):
+        for k, t in enumerate(torque[i]):
+            throttle = (t - t_ct[i]) / (t_wot[i] - t_ct[i])
+            r = run_component(Engine, {**tr.params["engine"], "accelerator_pedal": throttle,
+                                       "engine_speed_rad_s": w[i]}, 0.02, ["engine_torque_Nm", "fuel_rate_g_per_s"],
+                              m)
+            assert r["engine_torque_Nm"][-1] == pytest.approx(t, abs=1e-9)
+            assert fuel[i, k] == pytest.approx(r["fuel_rate_g_per_s"][-1], rel=1e-9, abs=1e-12)
+    assert fuel[0, 0] == 0.0 and fuel[1, 0] > 0.0  # cut off at closed throttle above the cut-off speed only
 
 
 def test_the_engine_speed_of_an_interval_is_the_filtered_targets_mean():
@@ -142,3 +158,12 @@ def test_the_engine_speed_of_an_interval_is_the_filtered_targets_mean():
     assert y[0] == pytest.approx(np.trapezoid(exact, t), rel=1e-9)
     second = 100.0 * (1.0 - np.exp(-(1.0 + t) / tau))  # the lag goes on from the first interval's end
     assert y[1] == pytest.approx(np.trapezoid(second, t), rel=1e-9)
+    # unequal intervals (a trace need not be regular), and a held input changing between them
+    dt, x = np.array([0.5, 1.0, 0.25]), np.array([100.0, 40.0, 70.0])
+    y = _lag(x, dt, tau, 10.0)
+    start = 10.0
+    for k in range(3):
+        t = np.linspace(0.0, dt[k], 200_001)
+        exact = x[k] + (start - x[k]) * np.exp(-t / tau)
+        assert y[k] == pytest.approx(np.trapezoid(exact, t) / dt[k], rel=1e-9)
+        start = exact[-1]

@@ -63,7 +63,9 @@ def test_the_design_plant_matches_the_co_simulated_powertrain_where_it_matters(w
     assert abs(gain) < 0.5 and abs(phase) < 2.0  # at the crossover
     pp = design.plant_parameters
     gain, phase, _ = plant.errors_at((pp["k_damper"] / pp["J_e"]) ** 0.5)
-    assert abs(gain) < 1.5 and abs(phase) < 10.0  # at the damper resonance (measured: 0.9 dB, 5 deg)
+    # at the damper resonance (measured: 1.2 dB, 9.4 deg; the throttle's speed feedback runs a step late through the
+    # controller FMU, where the design plant takes it as instantaneous)
+    assert abs(gain) < 1.5 and abs(phase) < 10.0
 
 
 def test_a_design_that_misses_its_targets_is_rejected_not_run(tmp_path, monkeypatch):

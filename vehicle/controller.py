@@ -1,10 +1,16 @@
 """CVT powertrain controller: power demand, optimal operating line, engine throttle and PI ratio control.
 
-Runtime (the FMU), drive by wire: the accelerator pedal asks for a power P = pedal P_max (P_max: the engine's
-largest power within the allowed speed band); the target speed is w* = OOL(P) (minimum fuel rate for that power,
-limited to [min, max] and smoothed); the engine's throttle delivers P at its present speed (torque P / w_e, within
-the closed-throttle and full-load curves), so the power follows the pedal at once and the ratio moves the engine
-along the power hyperbola to w*. The feed-forward ratio r_ff = w_out / w* would hold w* exactly without creep; a
+Runtime (the FMU), drive by wire: the accelerator pedal asks for a power P(w) = P_ct(w) + pedal (P_max - P_ct(w)),
+from the closed-throttle (motoring) power P_ct(w) = T_ct(w) w with the pedal released to P_max (the engine's
+largest power within the allowed speed band) with it floored; the target speed is w* = OOL(P(w*)) (minimum fuel
+rate for that power, limited to [min, max] and smoothed; P at the last target, so that the target does not follow
+the engine's speed); the engine's throttle delivers P(w_e) at its present speed (torque P / w_e, within the
+closed-throttle and full-load curves), so the power follows the pedal at once and the ratio moves the engine to
+w*. The engine's torque is continuous in the pedal: released, the throttle
+closes (and the engine cuts the fuel above its cut-off speed); a light pedal modulates the engine braking. (Asking
+for P = pedal P_max instead jumps from closed throttle to zero load at the first touch of the pedal: a driver
+holding a light deceleration then toggles between fuel cut and zero load, a 4 Hz limit cycle of the co-simulated
+speed loop at the 10 ms step.) The feed-forward ratio r_ff = w_out / w* would hold w* exactly without creep; a
 discrete PI on the relative speed error e = (w* - w_e) / w* corrects it: r_cmd = r_ff (1 - u), u = C(z) e, run as
 the discrete state-space system x+ = A x + B e, u = C x + D e with conditional integration (anti-windup) when
 r_cmd saturates. (Reading the pedal as a torque instead leaves w* ill-defined: at full load the optimal line
@@ -43,7 +49,7 @@ from .component import Component
 from .engine import RPM, EngineMap, interp
 
 __all__ = ["RatioController", "ControllerDesign", "LoopPoint", "cosimulated_plant", "design_ratio_controller",
-           "excitation", "plant"]
+           "excitation", "largest_power", "pedal_for_power", "plant"]
 
 
 def plant(engine_inertia_kg_m2, damper_stiffness_Nm_per_rad, damper_damping_Nms_per_rad, actuator_time_constant_s,
@@ -191,10 +197,11 @@ def design_ratio_controller(engine_map, sample_time_s, *, engine_inertia_kg_m2=0
     """Design the PI for the crossover and check the margins over the engine's torque-speed slopes."""
     import control
 
-    # torque-speed slopes: constant power along the optimal line (throttle P / w), and the full-load curve
-    powers, speeds = engine_map.optimal_operating_line(speed_min=min_engine_speed_rpm * RPM)
-    band = (speeds >= min_engine_speed_rpm * RPM) & (speeds <= max_engine_speed_rpm * RPM)
-    slopes = list(-powers[band] / speeds[band] ** 2)
+    # torque-speed slopes: along the optimal line at the pedal held (throttle P / w), and the full-load curve
+    w_min, w_max = min_engine_speed_rpm * RPM, max_engine_speed_rpm * RPM
+    powers, speeds = engine_map.optimal_operating_line(speed_min=w_min)
+    band = (speeds >= w_min) & (speeds <= w_max)
+    slopes = list(pedal_for_power(engine_map, powers[band], speeds[band], largest_power(engine_map, w_min, w_max))[1])
     grid = np.linspace(min_engine_speed_rpm, max_engine_speed_rpm, 30) * RPM
     slopes.extend(np.gradient([engine_map.full_load_torque(w) for w in grid], grid))
     slopes = (float(min(slopes)), float(max(slopes)))
@@ -218,6 +225,24 @@ def design_ratio_controller(engine_map, sample_time_s, *, engine_inertia_kg_m2=0
                             {"phase_margin_min_deg": phase_margin_min_deg, "gain_margin_min_dB": gain_margin_min_dB,
                              "bandwidth_min_rad_s": bandwidth_min_rad_s, "bandwidth_max_rad_s": bandwidth_max_rad_s},
                             slopes, plant_parameters, tuple(points))
+
+
+def largest_power(engine_map, speed_min, speed_max):
+    """The engine's largest power [W] between two speeds [rad/s] (the controller's P_max)."""
+    grid = np.linspace(speed_min, speed_max, 200)
+    return float(np.max(grid * np.interp(grid, engine_map.full_load_speeds, engine_map.full_load_torques)))
+
+
+def pedal_for_power(engine_map, power_W, speed_rad_s, max_power_W):
+    """The pedal that asks the controller for ``power_W`` at the engine speed ``speed_rad_s`` (arrays or floats),
+    p = (P - P_ct) / (P_max - P_ct), and the engine's torque-speed slope with that pedal held [N m s/rad],
+    dT/dw = (1 - p) dT_ct/dw - p P_max / w^2 (T = (1 - p) T_ct(w) + p P_max / w: the ratio loop's plant)."""
+    w = np.asarray(speed_rad_s, float)
+    t_ct = engine_map.closed_throttle_torque(w)
+    h = 1e-3 * w  # the closed-throttle torque is quadratic: the central difference is exact
+    dt_ct = (engine_map.closed_throttle_torque(w + h) - engine_map.closed_throttle_torque(w - h)) / (2.0 * h)
+    pedal = (power_W - t_ct * w) / (max_power_W - t_ct * w)
+    return pedal, (1.0 - pedal) * dt_ct - pedal * max_power_W / w**2
 
 
 class RatioController(Component):
@@ -290,8 +315,7 @@ class RatioController(Component):
         self.w_min, self.w_max = p["min_engine_speed_rpm"] * RPM, p["max_engine_speed_rpm"] * RPM
         powers, speeds = self.map.optimal_operating_line(speed_min=self.w_min)
         self.powers, self.opt_speeds = list(powers), list(np.clip(speeds, self.w_min, self.w_max))
-        grid = np.linspace(self.w_min, self.w_max, 200)
-        self.max_power = float(np.max(grid * np.interp(grid, self.map.full_load_speeds, self.map.full_load_torques)))
+        self.max_power = largest_power(self.map, self.w_min, self.w_max)
         self.x = {"z": 0.0, "target": self.w_min, "t": 0.0}
         self._evaluate(0.0)
 
@@ -299,14 +323,16 @@ class RatioController(Component):
         p, x, m = self.p, self.x, self.map
         pedal = min(max(self.inputs["accelerator_pedal"], 0.0), 1.0)
         w_e, w_out = self.inputs["engine_speed_rad_s"], self.inputs["output_speed_rad_s"]
-        power = pedal * self.max_power
+        # the power the pedal asks for at the target speed (the last one: the target does not follow the engine's)
+        p_ct = m.closed_throttle_torque(x["target"]) * x["target"]
+        power = p_ct + pedal * (self.max_power - p_ct)
         w_opt = interp(power, self.powers, self.opt_speeds)
         tau = p["target_filter_time_s"]
         target = w_opt if tau <= 0 or dt <= 0 else x["target"] + (w_opt - x["target"]) * (1.0 - math.exp(-dt / tau))
-        # throttle: the requested power at the present speed
-        t_ct = m.closed_throttle_torque(w_e)
+        # throttle: the pedal's power at the present speed (continuous in the pedal: 0 when it is released)
+        w, t_ct = max(w_e, self.w_min * 0.5), m.closed_throttle_torque(w_e)
         span = max(m.full_load_torque(w_e) - t_ct, 1e-9)
-        throttle = min(max((power / max(w_e, self.w_min * 0.5) - t_ct) / span, 0.0), 1.0) if pedal > 0 else 0.0
+        throttle = min(max(pedal * (self.max_power / w - t_ct) / span, 0.0), 1.0)
         err = (target - w_e) / target
         u = p["controller_c"] * x["z"] + p["controller_d"] * err
         if p["excitation_amplitude"] > 0.0 and p["excitation_harmonics"] > 0:

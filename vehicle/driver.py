@@ -1,9 +1,11 @@
 """Driver: follows a drive cycle's speed trace with feed-forward plus PI, producing accelerator and brake.
 
 The wanted tractive force is F = m_eff a* + F_road(v*) (feed-forward from the trace, with the driver's own
-estimate of the car) + K_p e + K_i int e (e = v* - v); positive F becomes accelerator pedal F / F_max(v), with
-F_max(v) = min(launch force, power / v) the driver's estimate of the car's best effort, negative F beyond what
-engine braking gives becomes brake. The integrator stops while pedal or brake is saturated (anti-windup).
+estimate of the car) + K_p e + K_i int e (e = v* - v). The driver reads the pedal as affine in the force, from the
+engine braking -F_eb with it released to F_max(v) = min(launch force, power / v) (the driver's estimate of the
+car's best effort) with it floored: pedal (F + F_eb) / (F_max + F_eb); a force below -F_eb becomes brake (the CVT
+controller's power demand and the six-speed's throttle both make the car's force affine in the pedal so). The
+integrator stops while pedal or brake is saturated (anti-windup).
 The cycles (scenarios/cycles) travel in the FMU's resources; ``cycle`` names one.
 """
 
@@ -164,8 +166,9 @@ class Driver(Component):
         integral = x["integral"] + err * dt
         force = self.m_eff * a_t + f_road + p["proportional_gain_N_s_per_m"] * err + p["integral_gain_N_per_m"] * integral
         f_max = min(p["launch_force_N"], p["max_power_W"] / max(v, 0.1))
-        pedal = min(max(force / f_max, 0.0), 1.0)
-        brake = min(max((-force - p["engine_braking_force_N"]) / p["max_brake_force_N"], 0.0), 1.0)
+        f_eb = p["engine_braking_force_N"]
+        pedal = min(max((force + f_eb) / (f_max + f_eb), 0.0), 1.0)
+        brake = min(max((-force - f_eb) / p["max_brake_force_N"], 0.0), 1.0)
         if v_t == 0.0 and v < 0.1:
             pedal, brake, integral = 0.0, max(brake, p["standstill_brake"]), 0.0
         if pedal >= 1.0 or brake >= 1.0:

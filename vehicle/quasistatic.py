@@ -22,8 +22,7 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
 * engine: brake torque = the transmission's input torque + the inertia torques of the engine, flywheel, clutch disc
   and CVT input (J alpha, alpha the forward difference of the interval speeds), the fuel at that torque
   (:func:`engine_fuel`); closed throttle limits the engine braking (the brakes take the rest), fuel cut-off above
-  ``fuel_cut_speed_rpm`` at closed throttle and, in light engine braking, the pedal modulated between cut-off and
-  zero load (as the co-simulated driver does within the second), idle at rest. A demand beyond full load is
+  ``fuel_cut_speed_rpm`` at closed throttle, idle at rest. A demand beyond full load is
   counted and fuelled at the full-load BSFC (a co-simulated car falls behind there and makes the work up later).
 
 :func:`interval_points` is the per-interval model at any ratio schedule; :func:`quasi_static` runs the strategy's
@@ -39,6 +38,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.signal import lfilter
 
 from cvt_fmu.maps import OPERATING_QUANTITIES, OperatingMap, operating_map
 
@@ -247,13 +247,9 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
 def engine_fuel(tr: Trace, speed: np.ndarray, torque: np.ndarray, rows=None) -> np.ndarray:
     """Fuel rate [g/s] of the engine at ``speed`` [rad/s] and brake ``torque`` [N m] (arrays): the map
     (:meth:`vehicle.engine.EngineMap.fuel_rate_and_slope`); closed throttle at or below its torque, with the fuel
-    cut off above ``fuel_cut_speed_rpm`` and above ``max_speed_rpm``; between closed throttle and zero torque above
-    the cut-off speed (light engine braking) at most the fuel of a pedal modulated between cut-off and zero load,
-    linear in the torque from nothing at closed throttle to the zero-torque rate, as a driver (and the co-simulated
-    one) holds such a deceleration within the second, where a steady light throttle would burn more; beyond full
-    load the full-load BSFC (the car of a co-simulation falls behind there and makes the work up later). ``rows``:
-    the map at a 1-D ``speed`` (:meth:`~vehicle.engine.EngineMap.at_speed`) for a ``torque`` of shape (speeds,
-    any)."""
+    cut off above ``fuel_cut_speed_rpm`` and above ``max_speed_rpm``; beyond full load the full-load BSFC (the car
+    of a co-simulation falls behind there and makes the work up later). ``rows``: the map at a 1-D ``speed``
+    (:meth:`~vehicle.engine.EngineMap.at_speed`) for a ``torque`` of shape (speeds, any)."""
     en, m = tr.params["engine"], tr.engine_map
     speed, torque = np.asarray(speed, float), np.asarray(torque, float)
     if rows is None:
@@ -268,12 +264,7 @@ def engine_fuel(tr: Trace, speed: np.ndarray, torque: np.ndarray, rows=None) -> 
     fuel = m.on_rows(rows, torque)[0]
     fuel = np.where(torque > t_wot, fuel * torque / np.maximum(t_wot, 1e-9), fuel)
     w = speed[:, None]
-    can_cut = w > en["fuel_cut_speed_rpm"] * RPM
-    # light engine braking: the pedal modulated between cut-off and zero load within the interval
-    idle = m.on_rows(rows, np.zeros_like(t_ct))[0]
-    modulated = idle * (torque - t_ct) / np.maximum(-t_ct, 1e-9)
-    fuel = np.where(can_cut & (torque < 0.0), np.minimum(fuel, modulated), fuel)
-    cut = ((torque <= t_ct) & can_cut) | (w > en["max_speed_rpm"] * RPM)
+    cut = ((torque <= t_ct) & (w > en["fuel_cut_speed_rpm"] * RPM)) | (w > en["max_speed_rpm"] * RPM)
     return np.where(cut, 0.0, fuel).reshape(shape)
 
 
@@ -351,10 +342,15 @@ def _lag(x, dt, tau, start):
         return np.array(x, float)
     x = np.asarray(x, float)
     alpha = 1.0 - np.exp(-dt / tau)
-    begin, y = np.empty(len(x)), start
-    for k, (v, a) in enumerate(zip(x.tolist(), alpha.tolist())):
-        begin[k] = y
-        y += a * (v - y)
+    if np.ptp(alpha) <= 1e-12 * alpha[0]:  # equal intervals (to round-off): y+ = (1 - a) y + a v, a linear filter
+        a = float(alpha[0])
+        end = lfilter([a], [1.0, a - 1.0], x, zi=[(1.0 - a) * start])[0]
+        begin = np.concatenate(([start], end[:-1]))
+    else:
+        begin, y = np.empty(len(x)), start
+        for k, (v, a) in enumerate(zip(x.tolist(), alpha.tolist())):
+            begin[k] = y
+            y += a * (v - y)
     return x + (begin - x) * alpha * tau / dt  # the mean over the interval of y(t) = v + (y0 - v) exp(-t / tau)
 
 
@@ -426,6 +422,12 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
     pts = interval_points(tr, ratio)
     dt = tr.dt
     w_e, w_in = pts["engine_speed"], pts["input_speed"]
+    # a slipping clutch carries the disc's and the transmission input's inertia torque too: the engine runs at the
+    # speed where the clutch's capacity carries it, supplies it at that speed, and the slip takes the difference
+    disc_torque = tr.inertias[1] * _rate(w_in, dt)
+    slipping = (pts["input_torque"] > 0.0) & (w_e > w_in)
+    w_e = np.where(slipping, np.maximum(w_e, _clutch_speed(tr.params["clutch"], pts["input_torque"] + disc_torque)),
+                   w_e)
     inertia = inertia_torque(tr, w_e, w_in)
     t_e = pts["engine_torque"] + np.where(pts["braking"], 0.0, inertia)
     fuel_rate = engine_fuel(tr, w_e, t_e)
@@ -433,12 +435,14 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
     inertia_power = _inertia_power(tr, w_e, w_in)
     en = tr.params["engine"]
     fuel_g = float(np.sum(fuel_rate * dt))
-    work = float(np.sum((pts["engine_torque"] * w_e + np.where(pts["braking"], 0.0, inertia_power)) * dt))
+    slip_speed = np.where(slipping, w_e - w_in, 0.0)
+    slip = (pts["input_torque"] + disc_torque) * slip_speed * dt
+    work = float(np.sum((pts["engine_torque"] * w_e + np.where(pts["braking"], 0.0, inertia_power)
+                         + disc_torque * slip_speed) * dt))
     wheel_power = tr.wheel_power
     carried = pts["carried_wheel_power"]
     released = np.where(pts["braking"], inertia_power, 0.0)
     brakes = np.where(tr.moving, np.maximum(carried - wheel_power - released, 0.0), 0.0) * dt
-    slip = pts["input_torque"] * np.maximum(w_e - w_in, 0.0) * dt * (pts["input_torque"] > 0)
     eta = tr.params["chassis"]["final_drive_efficiency"]
     p_fd = pts["final_drive_torque"] * tr.output_speed
     fd = np.abs(np.where(p_fd >= 0.0, p_fd * (1.0 - eta), carried * (1.0 - eta))) * dt

@@ -23,7 +23,7 @@ from cvt_fmu.interface import cvt_model as _cvt_model
 from .build import fmu_path
 from .chassis import Chassis
 from .clutch import Clutch
-from .controller import RatioController, design_ratio_controller
+from .controller import RatioController, design_ratio_controller, largest_power
 from .engine import RPM, Engine
 from .master import Component, System, simulate
 from .plots import plot_study
@@ -131,8 +131,21 @@ def component_parameters(scenario, variant, gains=True):
                                "displacement_L": scenario.engine_map().displacement_L,
                                **{k: v for k, v in scenario.controller.items() if k not in CONTROLLER_DESIGN_KEYS}}
         start["controller"]["ratio_min"], start["controller"]["ratio_max"] = _command_range(scenario)
+        start["driver"] = {**_drive_by_wire_estimates(scenario, start["controller"]["ratio_min"], v), **driver}
     start["chassis"] = vehicle
     return start
+
+
+def _drive_by_wire_estimates(scenario, ratio_min, chassis):
+    """What the driver of a CVT car knows of its pedal (the controller's power demand): the largest power P_max
+    (in the controller's speed band) and, below the speed at which the engine reaches the band's lowest speed at
+    the lowest ratio, the force P_max / v there (the scenario's [driver] overrides both)."""
+    band = RatioController.interface.resolve({k: v for k, v in scenario.controller.items()
+                                              if k in ("min_engine_speed_rpm", "max_engine_speed_rpm")})
+    w_min = band["min_engine_speed_rpm"] * RPM
+    power = largest_power(scenario.engine_map(), w_min, band["max_engine_speed_rpm"] * RPM)
+    v_low = w_min * ratio_min / chassis["final_drive_ratio"] * chassis["wheel_radius_m"]
+    return {"max_power_W": power, "launch_force_N": power / v_low}
 
 
 def _command_range(scenario):

@@ -207,7 +207,7 @@ class IdentifiedPlant:
 
 def _operating_point(scenario, power_fraction, speed_kmh):
     """Engine power, speed and the grade that hold the car at ``speed_kmh`` with that power (steady CVT)."""
-    from .controller import RatioController
+    from .controller import RatioController, pedal_for_power
     from .quasistatic import cvt_operating_map
     from .study import component_parameters, cvt_design
 
@@ -232,8 +232,9 @@ def _operating_point(scenario, power_fraction, speed_kmh):
     road = 0.5 * c["air_density_kg_m3"] * c["drag_coefficient"] * c["frontal_area_m2"] * v**3 \
         + c["rolling_resistance"] * c["mass_kg"] * c["gravity_m_s2"] * v
     grade = math.asin(max(min((wheel - road) / v / (c["mass_kg"] * c["gravity_m_s2"]), 0.45), -0.45))
-    return {"power_W": power, "pedal": power / controller.max_power, "engine_speed_rad_s": target, "ideal_ratio": ratio,
-            "speed_kmh": speed_kmh, "grade_rad": grade, "torque_slope_Nms_per_rad": -power / target**2}
+    pedal, slope = pedal_for_power(controller.map, power, target, controller.max_power)
+    return {"power_W": power, "pedal": float(pedal), "engine_speed_rad_s": target, "ideal_ratio": ratio,
+            "speed_kmh": speed_kmh, "grade_rad": grade, "torque_slope_Nms_per_rad": float(slope)}
 
 
 def identify_plant(scenario: Scenario | str, point: str = "middle", amplitude: float = 2e-3,

@@ -160,10 +160,10 @@ static void patch(const Contact *c, const double *tab, double lr, double beta, d
 /* traction force and spin moment of one contact, with d/dc and d/ds, at creep velocity c and spin rate s */
 typedef struct { double f, m, fc, fs, mc, ms, pmax, flim; } Traction;
 
-/* u_pow: the rolling speed to the power of the film law, u^film_exponent (once per contact and substep) */
-static void traction_corner(const Contact *c, int k, int l, double u_pow, const CvtModel *mdl, double cv, double s,
-                            Traction *out) {
-    const double *sc = c->scalars + ((size_t)k * c->nl + l) * 5;
+/* the corner (k, l)'s table at the Hertz state sc (p_max, a_Y, F_lim, kappa, film coefficient); u_pow: the rolling
+   speed to the power of the film law, u^film_exponent (once per contact and substep) */
+static void traction_corner(const Contact *c, int k, int l, const double *sc, double u_pow, const CvtModel *mdl,
+                            double cv, double s, Traction *out) {
     const double *nw = c->newtonian + ((size_t)k * c->nl + l) * 2;
     double ay = sc[1], flim = sc[2], kappa = sc[3];
     double h = sc[4] * u_pow;
@@ -194,21 +194,35 @@ static void traction_corner(const Contact *c, int k, int l, double u_pow, const 
     }
 }
 
-/* bilinear combination over the (tilt, log load) nodes of the contact */
+/* bilinear combination over the (tilt, log load) nodes of the contact. The Hertz state (p_max, a_Y, F_lim, kappa
+   and the film coefficient: power laws of the load in Hertz and film theory) is interpolated in log, and every
+   corner's table is read at that state, so that what is combined are the tables' shapes at the contact's own
+   rho_hat and scales. (Combining the corners' forces and moments themselves overestimated the spin moment between
+   load nodes a factor 2 apart by up to 23 %: M ~ F_lim a_Y is convex in log F, and each corner read its table at
+   its own rho_hat.) */
 static void traction(const CvtModel *m, const Contact *c, double tilt, double log_fn, double u_pow, double cv, double s,
                      Traction *out) {
-    double tk, tl, w[4];
-    int k = locate_nodes(tilt, c->tilts, c->nk, &tk), l = locate_nodes(log_fn, c->log_loads, c->nl, &tl), n, a, b;
+    double tk, tl, w[4], sum = 0.0, sc[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    int k = locate_nodes(tilt, c->tilts, c->nk, &tk), l = locate_nodes(log_fn, c->log_loads, c->nl, &tl), n, q;
     memset(out, 0, sizeof(*out));
     w[0] = (1 - tk) * (1 - tl); w[1] = tk * (1 - tl); w[2] = (1 - tk) * tl; w[3] = tk * tl;
     for (n = 0; n < 4; n++) {
-        Traction t;
-        a = n & 1; b = n >> 1;
-        if (w[n] == 0.0 || (a && c->nk < 2) || (b && c->nl < 2)) continue;
-        traction_corner(c, k + a, l + b, u_pow, m, cv, s, &t);
-        out->f += w[n] * t.f; out->m += w[n] * t.m; out->fc += w[n] * t.fc; out->fs += w[n] * t.fs;
-        out->mc += w[n] * t.mc; out->ms += w[n] * t.ms; out->pmax += w[n] * t.pmax; out->flim += w[n] * t.flim;
+        int a = n & 1, b = n >> 1;
+        if (w[n] == 0.0 || (a && c->nk < 2) || (b && c->nl < 2)) { w[n] = 0.0; continue; }
+        for (q = 0; q < 5; q++) sc[q] += w[n] * log(c->scalars[((size_t)(k + a) * c->nl + l + b) * 5 + q]);
+        sum += w[n];
     }
+    for (q = 0; q < 5; q++) sc[q] = exp(sc[q] / sum);
+    for (n = 0; n < 4; n++) {
+        Traction t;
+        double wn = w[n] / sum;
+        if (wn == 0.0) continue;
+        traction_corner(c, k + (n & 1), l + (n >> 1), sc, u_pow, m, cv, s, &t);
+        out->f += wn * t.f; out->fc += wn * t.fc; out->fs += wn * t.fs;
+        out->m += wn * t.m; out->mc += wn * t.mc; out->ms += wn * t.ms;
+    }
+    out->pmax = sc[0];
+    out->flim = sc[2];
 }
 
 /* ---------------------------------------------------------------- model pieces */
@@ -832,7 +846,7 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
     for (i = 0; i < m->ncontacts; i++) {
         Contact *c = &m->contact[i];
         const double *info;
-        size_t nkl;
+        size_t nkl, j;
         snprintf(name, sizeof(name), "contact%d.info", i);
         if ((info = block(&f, name, 4, msg, len)) == NULL) return 1;
         if (!whole(info[0], 0, 2) || !whole(info[2], 1, 1000) || !whole(info[3], 1, 1000) || !(info[1] > 0)) {
@@ -855,6 +869,11 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
         if ((c->log_loads = block(&f, name, c->nl, msg, len)) == NULL) return 1;
         snprintf(name, sizeof(name), "contact%d.scalars", i);
         if ((c->scalars = block(&f, name, nkl * 5, msg, len)) == NULL) return 1;
+        for (j = 0; j < nkl * 5; j++)
+            if (!(c->scalars[j] > 0.0)) {  /* interpolated in log */
+                snprintf(msg, len, "%s: entry %u is %g, not positive", name, (unsigned)j, c->scalars[j]);
+                return 1;
+            }
         snprintf(name, sizeof(name), "contact%d.newtonian", i);
         if ((c->newtonian = block(&f, name, nkl * 2, msg, len)) == NULL) return 1;
         snprintf(name, sizeof(name), "contact%d.table", i);
