@@ -194,35 +194,46 @@ static void traction_corner(const Contact *c, int k, int l, const double *sc, do
     }
 }
 
-/* bilinear combination over the (tilt, log load) nodes of the contact. The Hertz state (p_max, a_Y, F_lim, kappa
-   and the film coefficient: power laws of the load in Hertz and film theory) is interpolated in log, and every
-   corner's table is read at that state, so that what is combined are the tables' shapes at the contact's own
-   rho_hat and scales. (Combining the corners' forces and moments themselves overestimated the spin moment between
-   load nodes a factor 2 apart by up to 23 %: M ~ F_lim a_Y is convex in log F, and each corner read its table at
-   its own rho_hat.) */
-static void traction(const CvtModel *m, const Contact *c, double tilt, double log_fn, double u_pow, double cv, double s,
-                     Traction *out) {
-    double tk, tl, w[4], sum = 0.0, sc[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
-    int k = locate_nodes(tilt, c->tilts, c->nk, &tk), l = locate_nodes(log_fn, c->log_loads, c->nl, &tl), n, q;
-    memset(out, 0, sizeof(*out));
-    w[0] = (1 - tk) * (1 - tl); w[1] = tk * (1 - tl); w[2] = (1 - tk) * tl; w[3] = tk * tl;
+/* where a contact's (tilt, log load) falls among its table nodes: the corner (k, l), the bilinear weights of the
+   four nodes, and the Hertz state there (p_max, a_Y, F_lim, kappa, film coefficient: power laws of the load in
+   Hertz and film theory, so interpolated in log). Fixed over a substep (the tilt and the normal force are). */
+typedef struct { int k, l; double w[4], sc[5]; } Nodes;
+
+static void locate_contact(const Contact *c, double tilt, double log_fn, Nodes *nd) {
+    double tk, tl, sum = 0.0;
+    int n, q;
+    nd->k = locate_nodes(tilt, c->tilts, c->nk, &tk);
+    nd->l = locate_nodes(log_fn, c->log_loads, c->nl, &tl);
+    nd->w[0] = (1 - tk) * (1 - tl); nd->w[1] = tk * (1 - tl); nd->w[2] = (1 - tk) * tl; nd->w[3] = tk * tl;
+    for (q = 0; q < 5; q++) nd->sc[q] = 0.0;
     for (n = 0; n < 4; n++) {
         int a = n & 1, b = n >> 1;
-        if (w[n] == 0.0 || (a && c->nk < 2) || (b && c->nl < 2)) { w[n] = 0.0; continue; }
-        for (q = 0; q < 5; q++) sc[q] += w[n] * log(c->scalars[((size_t)(k + a) * c->nl + l + b) * 5 + q]);
-        sum += w[n];
+        if (nd->w[n] == 0.0 || (a && c->nk < 2) || (b && c->nl < 2)) { nd->w[n] = 0.0; continue; }
+        for (q = 0; q < 5; q++) nd->sc[q] += nd->w[n] * log(c->scalars[((size_t)(nd->k + a) * c->nl + nd->l + b) * 5 + q]);
+        sum += nd->w[n];
     }
-    for (q = 0; q < 5; q++) sc[q] = exp(sc[q] / sum);
+    for (q = 0; q < 5; q++) nd->sc[q] = exp(nd->sc[q] / sum);
+    for (n = 0; n < 4; n++) nd->w[n] /= sum;
+}
+
+/* bilinear combination over the contact's nodes of every corner's table read at the interpolated Hertz state, so
+   that what is combined are the tables' shapes at the contact's own rho_hat and scales. (Combining the corners'
+   forces and moments themselves, each read at its own state, overestimated the spin moment between load nodes a
+   factor 2 apart by up to 23 %: M ~ F_lim a_Y is convex in log F.) */
+static void traction(const CvtModel *m, const Contact *c, const Nodes *nd, double u_pow, double cv, double s,
+                     Traction *out) {
+    int n;
+    memset(out, 0, sizeof(*out));
     for (n = 0; n < 4; n++) {
         Traction t;
-        double wn = w[n] / sum;
-        if (wn == 0.0) continue;
-        traction_corner(c, k + (n & 1), l + (n >> 1), sc, u_pow, m, cv, s, &t);
-        out->f += wn * t.f; out->fc += wn * t.fc; out->fs += wn * t.fs;
-        out->m += wn * t.m; out->mc += wn * t.mc; out->ms += wn * t.ms;
+        double w = nd->w[n];
+        if (w == 0.0) continue;
+        traction_corner(c, nd->k + (n & 1), nd->l + (n >> 1), nd->sc, u_pow, m, cv, s, &t);
+        out->f += w * t.f; out->fc += w * t.fc; out->fs += w * t.fs;
+        out->m += w * t.m; out->mc += w * t.mc; out->ms += w * t.ms;
     }
-    out->pmax = sc[0];
-    out->flim = sc[2];
+    out->pmax = nd->sc[0];
+    out->flim = nd->sc[2];
 }
 
 /* ---------------------------------------------------------------- model pieces */
@@ -298,6 +309,7 @@ static int body_index(int body) { return body == 0 ? 0 : body == 1 ? 3 : 2; }
 typedef struct {
     double tilt, log_fn, fn, geo[MAXC][4], u[MAXC], upow[MAXC], w_load, torque_in, w_rel0, twist0, h;
     int fn_limited;
+    Nodes nodes[MAXC];
     Traction tr[MAXC];
     double c[MAXC], s[MAXC];
     double bearing_roller, bearing_idler;  /* signed bearing torques opposing the rotation [N m] */
@@ -331,7 +343,7 @@ static void residual(const CvtModel *m, Step *st, const double *x0, const double
         Traction *tr = &st->tr[i];
         double dc[NX] = {0}, ds[NX] = {0};
         contact_state(m, st, x, i, &st->c[i], &st->s[i]);
-        traction(m, &m->contact[i], st->tilt, st->log_fn, st->upow[i], st->c[i], st->s[i], tr);
+        traction(m, &m->contact[i], &st->nodes[i], st->upow[i], st->c[i], st->s[i], tr);
         dc[ib] = g[0]; dc[1] = -g[1]; ds[ib] = g[2]; ds[1] = -g[3];
         R[ib] += N * (tr->f * g[0] + tr->m * g[2]);
         R[1] -= tr->f * g[1] + tr->m * g[3];
@@ -438,6 +450,7 @@ static void prepare(const CvtModel *m, const double *state, const double *in, do
         st->u[i] = 0.5 * (fabs(state[body_index(m->contact[i].body)] * st->geo[i][0])
                           + fabs(state[ST_w_roller] * st->geo[i][1]));
         st->upow[i] = pow(st->u[i], m->film_exponent);
+        locate_contact(&m->contact[i], tilt, st->log_fn, &st->nodes[i]);
     }
 }
 
@@ -553,7 +566,7 @@ static void outputs(const CvtModel *m, const double *state, const double *in, in
         lim = m->max_creep * (c->body == 0 ? fabs(vb) : fabs(vr));
         if (fabs(st.tr[i].f) > 1e-9 * st.tr[i].flim && lim > 0.0) {
             double ratio;
-            traction(m, c, st.tilt, st.log_fn, st.upow[i], st.tr[i].f > 0 ? lim : -lim, st.s[i], &cap);
+            traction(m, c, &st.nodes[i], st.upow[i], st.tr[i].f > 0 ? lim : -lim, st.s[i], &cap);
             ratio = fabs(cap.f) / fabs(st.tr[i].f);
             if (ratio < sf) sf = ratio;
             if (st.u[i] > SLIP_MIN_ROLLING && ratio < sf_rolling) sf_rolling = ratio;
@@ -903,6 +916,8 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
 /* the interpolated traction of contact i (for tests): out = F, M, dF/dc, dF/ds, dM/dc, dM/ds, p_max, F_lim */
 void cvt_contact_traction(const CvtModel *m, int i, double tilt, double fn, double u, double cv, double s, double *out) {
     Traction t;
-    traction(m, &m->contact[i], tilt, log10(fn), pow(u, m->film_exponent), cv, s, &t);
+    Nodes nd;
+    locate_contact(&m->contact[i], tilt, log10(fn), &nd);
+    traction(m, &m->contact[i], &nd, pow(u, m->film_exponent), cv, s, &t);
     out[0] = t.f; out[1] = t.m; out[2] = t.fc; out[3] = t.fs; out[4] = t.mc; out[5] = t.ms; out[6] = t.pmax; out[7] = t.flim;
 }
