@@ -291,7 +291,8 @@ class RatioController(Component):
             Output("ratio_command", "1", "Commanded ideal speed ratio (output over input)"),
             Output("throttle", "1", "Engine throttle command, 0 to 1 (the engine's accelerator input)"),
             Output("target_engine_speed_rad_s", "rad/s", "Target engine speed from the optimal operating line"),
-            Output("requested_power_W", "W", "Engine power the pedal asks for"),
+            Output("requested_power_W", "W", "Engine power the pedal asks for at the target speed (closed-throttle power "
+                   "when released)"),
             Output("speed_error", "1", "Relative engine speed error (target - actual) / target"),
         ),
     )

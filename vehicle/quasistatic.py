@@ -17,13 +17,15 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
 * ideal CVT: the same strategy, lossless; six-speed: the shift schedule of vehicle/transmission.py on the engine
   speed and the throttle, at least ``min_gear_time_s`` in a gear (the 0.4 s ratio ramp of a shift is left out);
 * launch clutch: locked above its full engagement speed; below it, it slips where its capacity (the engine speed's
-  engagement of vehicle/clutch.py) cannot carry the torque, the engine at the speed where it can; open (the engine
-  idling, the brakes doing the work) when the disc turns below the engagement start and the torque is negative;
+  engagement of vehicle/clutch.py) cannot carry the torque, the transmission's input torque plus the inertia
+  torque of the disc and the transmission's input (:func:`evaluate_schedule`), the engine at the speed where it
+  can; open (the engine idling, the brakes doing the work) when the disc turns below the engagement start and the
+  torque is negative;
 * engine: brake torque = the transmission's input torque + the inertia torques of the engine, flywheel, clutch disc
   and CVT input (J alpha, alpha the forward difference of the interval speeds), the fuel at that torque
   (:func:`engine_fuel`); closed throttle limits the engine braking (the brakes take the rest), fuel cut-off above
-  ``fuel_cut_speed_rpm`` at closed throttle, idle at rest. A demand beyond full load is
-  counted and fuelled at the full-load BSFC (a co-simulated car falls behind there and makes the work up later).
+  ``fuel_cut_speed_rpm`` at closed throttle, idle at rest. A demand beyond full load is counted and fuelled at
+  the full-load BSFC (a co-simulated car falls behind there and makes the work up later).
 
 :func:`interval_points` is the per-interval model at any ratio schedule; :func:`quasi_static` runs the strategy's
 schedule and :mod:`vehicle.optimal` searches the best one with the same function. Left out: the roller inertias
