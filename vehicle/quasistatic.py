@@ -18,8 +18,8 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
   speed and the throttle, at least ``min_gear_time_s`` in a gear (the 0.4 s ratio ramp of a shift is left out);
 * launch clutch: locked above its full engagement speed; below it, it slips where its capacity (the engine speed's
   engagement of vehicle/clutch.py) cannot carry the torque, the transmission's input torque plus the inertia
-  torque of the disc and the transmission's input (:func:`evaluate_schedule`), the engine at the speed where it
-  can; open (the engine idling, the brakes doing the work) when the disc turns below the engagement start and the
+  torque of the disc and the transmission's input (on a schedule, one ratio per interval), the engine at the speed
+  where it can; open (the engine idling, the brakes doing the work) when the disc turns below the engagement start and the
   torque is negative;
 * engine: brake torque = the transmission's input torque + the inertia torques of the engine, flywheel, clutch disc
   and CVT input (J alpha, alpha the forward difference of the interval speeds), the fuel at that torque
@@ -157,13 +157,11 @@ def cvt_operating_map(scenario: Scenario, executor=None) -> OperatingMap:
     solver on ``executor``, default a local process pool): speeds :data:`MAP_SPEEDS_RPM`, the ratio range in
     :data:`MAP_RATIOS` nodes, input torques from 1.3 times the closed-throttle torque at the top of the engine
     speed band to 1.3 times the engine's largest full-load torque in :data:`MAP_TORQUES` nodes."""
-    from .study import cvt_design
+    from .study import cvt_design, speed_band
 
     variator, parameters, _ = cvt_design(scenario)
     engine = scenario.engine_map()
-    band = RatioController.interface.resolve({k: v for k, v in scenario.controller.items()
-                                              if k in ("min_engine_speed_rpm", "max_engine_speed_rpm")})
-    t_lo = 1.3 * engine.closed_throttle_torque(band["max_engine_speed_rpm"] * RPM)
+    t_lo = 1.3 * engine.closed_throttle_torque(speed_band(scenario)[1])
     t_hi = 1.3 * float(np.max(engine.full_load_torques))
     return operating_map(variator, parameters, np.array(MAP_SPEEDS_RPM) * RPM,
                          np.linspace(*variator.ratio_range, MAP_RATIOS), np.linspace(t_lo, t_hi, MAP_TORQUES),
@@ -211,10 +209,14 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
     # launch clutch and engine
     cl, en, m = tr.params["clutch"], tr.params["engine"], tr.engine_map
     w_idle, w_full, w_start = en["idle_speed_rpm"] * RPM, cl["engage_full_rpm"] * RPM, cl["engage_start_rpm"] * RPM
+    # a slipping clutch carries the disc's and the transmission input's inertia torque too (known on a schedule,
+    # one ratio per interval; the optimiser's candidates leave it out)
+    disc_torque = tr.inertias[1] * _rate(w_in, tr.dt) if ratio.ndim == 1 else np.zeros(shape)
     slipping = (w_in < w_full) & (t_in > 0.0)
-    w_e = np.where(slipping, np.maximum(w_in, _clutch_speed(cl, t_in)), w_in)
+    w_e = np.where(slipping, np.maximum(w_in, _clutch_speed(cl, t_in + disc_torque)), w_in)
     open_ = moving & (t_in <= 0.0) & (w_in < w_start)  # the disc too slow to drag the engine: the clutch is open
     w_e = np.where(open_ | ~moving, w_idle, np.maximum(w_e, w_idle * (t_in > 0.0)))
+    slip_speed = np.where((t_in > 0.0) & (w_e > w_in), w_e - w_in, 0.0)
     t_ct = m.closed_throttle_torque(w_e)
     braking = moving & ~open_ & (t_in < t_ct)  # the engine cannot absorb that much: closed throttle
     limited = braking | open_
@@ -240,6 +242,7 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
     return {"ratio": ratio, "input_speed": w_in, "input_torque": t_c, "output_torque": carried_out,
             "final_drive_torque": fd_torque,
             "engine_speed": w_e, "engine_torque": t_e, "fuel_rate": fuel, "braking": braking,
+            "slip_speed": slip_speed, "disc_torque": disc_torque,
             "clutch_open": open_, "fuel_cut": fuel == 0.0, "cvt": op, "transmission_loss": np.where(moving, losses, 0.0),
             "carried_wheel_power": carried, "moving": moving,
             "full_load": t_e > np.interp(w_e, m.full_load_speeds, m.full_load_torques),
@@ -424,12 +427,6 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
     pts = interval_points(tr, ratio)
     dt = tr.dt
     w_e, w_in = pts["engine_speed"], pts["input_speed"]
-    # a slipping clutch carries the disc's and the transmission input's inertia torque too: the engine runs at the
-    # speed where the clutch's capacity carries it, supplies it at that speed, and the slip takes the difference
-    disc_torque = tr.inertias[1] * _rate(w_in, dt)
-    slipping = (pts["input_torque"] > 0.0) & (w_e > w_in)
-    w_e = np.where(slipping, np.maximum(w_e, _clutch_speed(tr.params["clutch"], pts["input_torque"] + disc_torque)),
-                   w_e)
     inertia = inertia_torque(tr, w_e, w_in)
     t_e = pts["engine_torque"] + np.where(pts["braking"], 0.0, inertia)
     fuel_rate = engine_fuel(tr, w_e, t_e)
@@ -437,7 +434,9 @@ def evaluate_schedule(tr: Trace, ratio: np.ndarray) -> QuasiStaticResult:
     inertia_power = _inertia_power(tr, w_e, w_in)
     en = tr.params["engine"]
     fuel_g = float(np.sum(fuel_rate * dt))
-    slip_speed = np.where(slipping, w_e - w_in, 0.0)
+    # the disc's inertia torque through a slipping clutch: the engine supplies it at its own speed, the slip takes
+    # the difference
+    slip_speed, disc_torque = pts["slip_speed"], pts["disc_torque"]
     slip = (pts["input_torque"] + disc_torque) * slip_speed * dt
     work = float(np.sum((pts["engine_torque"] * w_e + np.where(pts["braking"], 0.0, inertia_power)
                          + disc_torque * slip_speed) * dt))

@@ -136,14 +136,20 @@ def component_parameters(scenario, variant, gains=True):
     return start
 
 
+def speed_band(scenario):
+    """The controller's target engine-speed band (lowest, highest) [rad/s]: the scenario's [controller] values or
+    the controller's defaults."""
+    band = RatioController.interface.resolve({k: v for k, v in scenario.controller.items()
+                                              if k in ("min_engine_speed_rpm", "max_engine_speed_rpm")})
+    return band["min_engine_speed_rpm"] * RPM, band["max_engine_speed_rpm"] * RPM
+
+
 def _drive_by_wire_estimates(scenario, ratio_min, chassis):
     """What the driver of a CVT car knows of its pedal (the controller's power demand): the largest power P_max
     (in the controller's speed band) and, below the speed at which the engine reaches the band's lowest speed at
     the lowest ratio, the force P_max / v there (the scenario's [driver] overrides both)."""
-    band = RatioController.interface.resolve({k: v for k, v in scenario.controller.items()
-                                              if k in ("min_engine_speed_rpm", "max_engine_speed_rpm")})
-    w_min = band["min_engine_speed_rpm"] * RPM
-    power = largest_power(scenario.engine_map(), w_min, band["max_engine_speed_rpm"] * RPM)
+    w_min, w_max = speed_band(scenario)
+    power = largest_power(scenario.engine_map(), w_min, w_max)
     v_low = w_min * ratio_min / chassis["final_drive_ratio"] * chassis["wheel_radius_m"]
     return {"max_power_W": power, "launch_force_N": power / v_low}
 
