@@ -354,7 +354,8 @@ class OperatingMaps:
         if len(self.temperatures_C) == 1:
             return _lookup([self.map(0)], None, None, at_output, tuple(flat), quantities, guess)
         k, frac = _locate(self.temperatures_C, temp)
-        used = set(np.unique(np.concatenate((k, k + 1))).tolist())
+        cells = np.flatnonzero(np.bincount(k, minlength=len(self.temperatures_C) - 1))
+        used = set(cells.tolist()) | set((cells + 1).tolist())
         maps = [self.map(n) if n in used else None for n in range(len(self.temperatures_C))]
         return _lookup(maps, k, frac, at_output, tuple(flat), quantities, guess)
 

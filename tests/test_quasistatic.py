@@ -168,3 +168,37 @@ def test_the_engine_speed_of_an_interval_is_the_filtered_targets_mean():
         exact = x[k] + (start - x[k]) * np.exp(-t / tau)
         assert y[k] == pytest.approx(np.trapezoid(exact, t) / dt[k], rel=1e-9)
         start = exact[-1]
+
+
+def test_the_target_filter_is_exact_over_a_trace_many_time_constants_long():
+    """Over 1500 time constants (the filter's closed form runs in blocks of at most 600) the interval means of a
+    held input that steps twice stay the analytic ones."""
+    from vehicle.studies.quasistatic import _lag
+
+    tau, n = 40.0, 60_000
+    dt = np.full(n, 1.0)
+    x = np.where(np.arange(n) < 25_000, 300.0, np.where(np.arange(n) < 25_030, -50.0, 120.0))
+    y = _lag(x, dt, tau, 90.0)
+    begin, exact = 90.0, np.empty(n)
+    for k in range(n):  # y(t) = v + (y0 - v) exp(-t / tau) over each interval: its mean, then its end value
+        exact[k] = x[k] + (begin - x[k]) * tau / dt[k] * (1.0 - np.exp(-dt[k] / tau))
+        begin = x[k] + (begin - x[k]) * np.exp(-dt[k] / tau)
+    assert np.all(np.isfinite(y))
+    assert np.max(np.abs(y - exact)) < 1e-9 * 300.0
+
+
+def test_what_a_run_derives_from_a_design_lives_as_long_as_the_design():
+    """The operating maps and the controller a quasi-static run keeps with its design (a second run skips their keys
+    and look-ups) are freed with the design: a sweep of many designs does not accumulate them."""
+    import gc
+
+    from vehicle.studies import quasistatic as qs
+
+    design = resolve("midsize_wltc3b")
+    first = quasi_static(design)
+    assert id(design) in qs._DERIVED
+    assert quasi_static(design).summary.fuel_g == first.summary.fuel_g  # the kept objects give the same run
+    key = id(design)
+    del design
+    gc.collect()
+    assert key not in qs._DERIVED

@@ -38,6 +38,7 @@ only), the driver's trace-following errors.
 from __future__ import annotations
 
 import functools
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -165,7 +166,15 @@ def cvt_operating_map(design: Design, executor: Executor | None = None,
     solver on ``executor``, default a local process pool): speeds :data:`MAP_SPEEDS_RPM`, the ratio range in
     :data:`MAP_RATIOS` nodes, input torques from 1.3 times the closed-throttle torque at the top of the engine
     speed band to 1.3 times the engine's largest full-load torque in :data:`MAP_TORQUES` nodes; at the fluid's
-    bulk ``temperature_C`` (default the scenario's)."""
+    bulk ``temperature_C`` (default the scenario's). Kept with the design while it lives: a run's key and
+    look-up cost more than the quasi-static run's arithmetic."""
+    derived = _derived(design)
+    if ("operating map", temperature_C) not in derived:
+        derived["operating map", temperature_C] = _cvt_operating_map(design, executor, temperature_C)
+    return derived["operating map", temperature_C]
+
+
+def _cvt_operating_map(design: Design, executor: Executor | None, temperature_C: float | None) -> OperatingMap:
     variator, parameters = design.cvt.variator, design.cvt.dynamic
     if temperature_C is not None:
         variator = variator.at_fluid_temperature(temperature_C)
@@ -175,6 +184,23 @@ def cvt_operating_map(design: Design, executor: Executor | None = None,
     return operating_map(variator, parameters, np.array(MAP_SPEEDS_RPM) * RPM,
                          np.linspace(*variator.ratio_range, MAP_RATIOS), np.linspace(t_lo, t_hi, MAP_TORQUES),
                          executor=executor)
+
+
+_DERIVED: dict[int, tuple[weakref.ref, dict]] = {}
+
+
+def _derived(design: Design) -> dict:
+    """What the studies derive from a resolved design (immutable), kept while it lives."""
+    k = id(design)
+    entry = _DERIVED.get(k)
+    if entry is None or entry[0]() is not design:
+        entry = (weakref.ref(design, functools.partial(_forget, k)), {})
+        _DERIVED[k] = entry
+    return entry[1]
+
+
+def _forget(k: int, _: weakref.ref) -> None:
+    _DERIVED.pop(k, None)
 
 
 def cvt_operating_maps(design: Design, executor: Executor | None = None) -> OperatingMaps:
@@ -337,8 +363,12 @@ def strategy_ratio(tr: Trace, iterations: int = 2) -> np.ndarray:
     if tr.variant == "stepped":
         return _shift_schedule(tr)
     ctl = tr.params["controller"]
-    controller = RatioController(tr.engine_map, **ctl)
-    controller.start({"accelerator_pedal": 0.0, "engine_speed_rad_s": 0.0, "output_speed_rad_s": 0.0})
+    derived = _derived(tr.design)
+    if ("controller", tr.variant) not in derived:  # the controller's operating line, made once per design
+        controller = RatioController(tr.engine_map, **ctl)
+        controller.start({"accelerator_pedal": 0.0, "engine_speed_rad_s": 0.0, "output_speed_rad_s": 0.0})
+        derived["controller", tr.variant] = controller
+    controller = derived["controller", tr.variant]
     lo, hi = ctl["ratio_min"], ctl["ratio_max"]
     power = np.maximum(tr.output_torque * tr.output_speed, 0.0) / 0.9
     ratio, speed_efficiency, actual = np.full_like(tr.dt, lo), 1.0, None
@@ -365,14 +395,23 @@ def _lag(x, dt, tau, start):
     if tau <= 0.0:
         return np.array(x, float)
     x = np.asarray(x, float)
-    alpha = 1.0 - np.exp(-dt / tau)
-    # the value at each interval's start, y+ = y + a (v - y): a loop of floats (0.2 ms for 1800 intervals, less
-    # than importing scipy.signal's filter costs a command)
-    begin, y = [0.0] * len(x), start
-    for k, (v, a) in enumerate(zip(x.tolist(), alpha.tolist())):
-        begin[k] = y
-        y += a * (v - y)
-    return x + (np.array(begin) - x) * alpha * tau / dt  # the mean over the interval of y(t) = v + (y0 - v) exp(-t / tau)
+    decay = np.minimum(np.asarray(dt, float) / tau, 40.0)  # beyond, 1 - exp(-decay) is 1 in double precision
+    alpha = -np.expm1(-decay)
+    # the value at each interval's start, y+ = y + a (v - y), in closed form y_k = C_k (y_b + sum_j a_j v_j / C_j+1)
+    # with C_k = exp(-(L_k - L_b)) (L the cumulative decay) over blocks b in which L - L_b stays below _LAG_BLOCK, so
+    # that 1 / C cannot overflow; numpy per block instead of a float loop per interval (4 times faster)
+    cumulative = np.concatenate(([0.0], np.cumsum(decay)))
+    begin = np.empty(len(x) + 1)
+    begin[0], b = start, 0
+    while b < len(x):
+        e = min(int(np.searchsorted(cumulative, cumulative[b] + _LAG_BLOCK, side="right")), len(x) + 1)
+        grow = np.exp(cumulative[b + 1:e] - cumulative[b])
+        begin[b + 1:e] = (begin[b] + np.cumsum(alpha[b:e - 1] * x[b:e - 1] * grow)) / grow
+        b = e - 1
+    return x + (begin[:-1] - x) * alpha * tau / dt  # the mean over the interval of y(t) = v + (y0 - v) exp(-t / tau)
+
+
+_LAG_BLOCK = 600.0  # the decay [time constants] a block of _lag spans at most (exp(600) = 4e260)
 
 
 def _rate_limited(ratio, dt, table):
