@@ -26,9 +26,17 @@ def test_a_damaged_file_is_refused_in_python_and_in_c(damage, message):
     with pytest.raises(ValueError, match=message):
         container.read(data)
     lib = load_kernel().lib
-    model = ctypes.create_string_buffer(lib.cvt_model_size())
     buf = np.frombuffer(data, dtype=np.uint8).copy()
     msg = ctypes.create_string_buffer(256)
+    # the C reader (cvtb_open with its checksum, as the native FMU reads its tables once)
+    open_ = lib.cvtb_open
+    open_.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int, ctypes.c_char_p, ctypes.c_size_t]
+    opened = ctypes.create_string_buffer(64)  # a CvtbFile
+    assert open_(opened, buf.ctypes.data, buf.size, 1, msg, 256) == 1 and msg.value
+    if message == "checksum mismatch":
+        assert b"checksum mismatch" in msg.value
+        return  # the kernel's initialization leaves the checksum to its caller (cvt_kernel.h)
+    model = ctypes.create_string_buffer(lib.cvt_model_size())
     zeros = (ctypes.c_double * 64)()
     assert lib.cvt_model_init(model, buf.ctypes.data, buf.size, zeros, zeros, None, 0, msg, 256) == 1
     assert msg.value.startswith(b"contact tables:")

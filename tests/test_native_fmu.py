@@ -177,3 +177,39 @@ def test_cross_check_files_reproduce_and_follow_the_rules(tmp_path):
     r = subprocess.run([sys.executable, "-m", "fmpy.cross_check.validate_vendor_repo", str(tmp_path)],
                        capture_output=True, text=True)
     assert "0 problems found" in r.stdout, r.stdout + r.stderr
+
+
+def test_damaged_tables_are_refused_when_the_fmu_is_instantiated(native, tmp_path):
+    """The kernel no longer checks the tables' checksum at every initialization (a cold CVT's 252 MB took 0.14 s
+    each time, and a host's initialization rebuilds the model several times): the FMU checks it once, when it reads
+    the file, and a damaged one is refused there with one line naming the file."""
+    import ctypes
+
+    from fmpy.fmi2 import (
+        FMU2Slave,
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
+
+    fmu, _ = native
+    folder = tmp_path / "x"
+    extract(fmu, folder)
+    tables = max((folder / "resources").rglob("*.cvtb"), key=lambda f: f.stat().st_size)
+    data = bytearray(tables.read_bytes())
+    data[len(data) // 2] ^= 1
+    tables.write_bytes(bytes(data))
+    md = read_model_description(str(fmu))
+    messages = []
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, message: messages.append(message.decode()))
+    libc = ctypes.CDLL(None)
+    libc.calloc.restype = ctypes.c_void_p
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(lambda n, s: libc.calloc(n, s))
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(lambda p: libc.free(ctypes.c_void_p(p)))
+    instance = FMU2Slave(guid=md.guid, unzipDirectory=str(folder), instanceName="cvt",
+                         modelIdentifier=md.coSimulation.modelIdentifier)
+    with pytest.raises(Exception):  # noqa: B017 - FMPy raises a bare Exception when fmi2Instantiate returns NULL
+        instance.instantiate(callbacks=callbacks, loggingOn=True)
+    assert any("checksum mismatch" in m and tables.name in m for m in messages), messages

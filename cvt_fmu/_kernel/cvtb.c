@@ -37,7 +37,7 @@ uint32_t cvtb_crc32(const unsigned char *p, size_t n) {
 static uint32_t u32_at(const unsigned char *p) { uint32_t v; memcpy(&v, p, 4); return v; }
 static uint64_t u64_at(const unsigned char *p) { uint64_t v; memcpy(&v, p, 8); return v; }
 
-int cvtb_open(CvtbFile *f, const void *data, size_t size, char *msg, size_t len) {
+int cvtb_open(CvtbFile *f, const void *data, size_t size, int verify, char *msg, size_t len) {
     const unsigned char *p = (const unsigned char *)data;
     const uint32_t probe = 1u;
     unsigned n, i;
@@ -62,7 +62,7 @@ int cvtb_open(CvtbFile *f, const void *data, size_t size, char *msg, size_t len)
         snprintf(msg, len, "CVTB block table (%u entries) does not fit in the file", n);
         return 1;
     }
-    if (cvtb_crc32(p + 32, size - 32) != u32_at(p + 24)) {
+    if (verify && cvtb_crc32(p + 32, size - 32) != u32_at(p + 24)) {
         snprintf(msg, len, "CVTB checksum mismatch: the file is corrupted");
         return 1;
     }

@@ -32,8 +32,10 @@ typedef struct {
 
 uint32_t cvtb_crc32(const unsigned char *p, size_t n);
 
-/* check the header, the entries and the checksum of a buffer (8-byte aligned); 0 on success, else a message */
-int cvtb_open(CvtbFile *f, const void *data, size_t size, char *msg, size_t len);
+/* check the header and the entries of a buffer (8-byte aligned) and, with `verify`, its checksum (a pass over all of
+   it: a caller that opens one buffer again, as the kernel does at every initialization, verifies it once); 0 on
+   success, else a message */
+int cvtb_open(CvtbFile *f, const void *data, size_t size, int verify, char *msg, size_t len);
 
 /* the data of block `name` if it exists with this type (count set), else NULL */
 const void *cvtb_find(const CvtbFile *f, const char *name, unsigned type, size_t *count);

@@ -1087,7 +1087,8 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
     int i, nr, nw, ns, thermal;
     char name[40], err[200];
     memset(m, 0, sizeof(*m));
-    if (cvtb_open(&f, tables, size, err, sizeof(err)) != 0) { snprintf(msg, len, "contact tables: %s", err); return 1; }
+    /* the checksum is the caller's, once per buffer (cvt_kernel.h) */
+    if (cvtb_open(&f, tables, size, 0, err, sizeof(err)) != 0) { snprintf(msg, len, "contact tables: %s", err); return 1; }
     if ((grid = block(&f, "tables.grid", CVT_N_GRID, msg, len)) == NULL) return 1;
     {   /* the grid's names must be this kernel's, in its order */
         size_t n;

@@ -69,6 +69,14 @@ static int cvt_create(Instance *inst, char *msg, size_t len) {
     memcpy(path, tables, n);
     path[n] = 0;
     if ((d->tables = inst_read_resource(inst, path, &d->tables_size, msg, len)) == NULL) return 1;
+    {   /* the tables' checksum, once: every initialization opens them again without it (cvt_kernel.h) */
+        CvtbFile f;
+        char err[200];
+        if (cvtb_open(&f, d->tables, d->tables_size, 1, err, sizeof(err)) != 0) {
+            snprintf(msg, len, "contact tables %s: %s", path, err);
+            return 1;
+        }
+    }
     if ((d->model = (CvtModel *)inst_alloc(inst, cvt_model_size())) == NULL) { snprintf(msg, len, "out of memory"); return 1; }
     return 0;
 }

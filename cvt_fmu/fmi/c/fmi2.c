@@ -179,7 +179,7 @@ static int load_config(Instance *inst, char *msg, size_t len) {
     char err[256];
     inst->config_buffer = inst_read_resource(inst, "fmu.cvtb", &size, msg, len);
     if (inst->config_buffer == NULL) return 1;
-    if (cvtb_open(&inst->config, inst->config_buffer, size, err, sizeof(err)) != 0) {
+    if (cvtb_open(&inst->config, inst->config_buffer, size, 1, err, sizeof(err)) != 0) {
         snprintf(msg, len, "resources/fmu.cvtb: %s", err);
         return 1;
     }
