@@ -4,6 +4,7 @@ Python in the process) with the arguments it takes for an extracted FMU."""
 import ctypes
 import shutil
 import subprocess
+import weakref
 import zipfile
 from pathlib import Path
 
@@ -37,7 +38,9 @@ class Host:
         libc.calloc.restype = ctypes.c_void_p
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(lambda n, s: libc.calloc(n, s))
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(lambda p: libc.free(ctypes.c_void_p(p)))
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=fmpy_extract(path), instanceName=name,
+        folder = fmpy_extract(path)
+        weakref.finalize(self, shutil.rmtree, folder, True)  # the extraction goes with the host (33 GB had piled up)
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=folder, instanceName=name,
                              modelIdentifier=self.md.coSimulation.modelIdentifier)
         self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
         self.fmu.setupExperiment(startTime=0.0)

@@ -67,3 +67,30 @@ def test_the_fuel_does_not_depend_on_the_hosts_time_arithmetic(stop):
 def test_a_bad_time_arithmetic_is_refused():
     with pytest.raises(ValueError, match="time_arithmetic = 'kahan' is not one of 'product', 'sum'"):
         simulate(car(), 1.0, 0.01, time_arithmetic="kahan")
+
+
+def test_the_fmus_are_extracted_once_per_process_and_removed_at_its_exit(tmp_path):
+    """Every run had extracted its FMUs into a folder of its own and never removed it (a cold CVT car left 242 MB
+    per run in the temporary folder): now one folder per FMU file and process, gone when the process ends."""
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    car()  # the FMUs built here: the child only runs them
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    script = textwrap.dedent(f"""
+        import os, sys
+        sys.path.insert(0, {os.path.dirname(__file__)!r})
+        from test_master import car
+        from vehicle.cosim.master import simulate
+        for _ in range(3):
+            simulate(car(), 0.05, 0.01, ["chassis.speed_m_s"])
+        print(len(os.listdir({str(temp)!r})))
+    """)
+    env = {**os.environ, "TMPDIR": str(temp)}
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert int(out.stdout.split()[-1]) == 2  # the chassis's and the driver's, after three runs
+    assert os.listdir(temp) == []

@@ -14,7 +14,10 @@ optional timing) and the recorded result (:meth:`_Layout.result`).
 
 from __future__ import annotations
 
+import atexit
 import ctypes
+import os
+import shutil
 import signal
 import threading
 from collections.abc import Sequence
@@ -160,7 +163,7 @@ class _Instance:
         self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(lambda n, s: libc.calloc(n, s))
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(lambda p: libc.free(ctypes.c_void_p(p)))
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(component.fmu), instanceName=name,
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=_unzipped(component.fmu), instanceName=name,
                              modelIdentifier=self.md.coSimulation.modelIdentifier)
         try:
             self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
@@ -203,6 +206,32 @@ class _Instance:
         except Exception:  # noqa: BLE001 - an instance that failed may refuse to terminate
             pass
         self.fmu.freeInstance()
+
+
+_UNZIPPED: dict[str, tuple[tuple[int, int, int], str, int]] = {}  # an FMU's path -> its file's state, folder, owner
+
+
+def _unzipped(fmu: str) -> str:
+    """The folder of an FMU's extracted files: extracted once per process while the file is unchanged (a cold
+    CVT's 250 MB took half a second per run; each run's own folder was never removed), removed at exit by the
+    process that extracted it (a forked worker uses its parent's)."""
+    path, st = os.path.abspath(fmu), os.stat(fmu)
+    state = (st.st_mtime_ns, st.st_size, st.st_ino)
+    known = _UNZIPPED.get(path)
+    if known is not None and known[0] == state and os.path.isdir(known[1]):
+        return known[1]
+    if known is not None and known[2] == os.getpid():
+        shutil.rmtree(known[1], ignore_errors=True)
+    _UNZIPPED[path] = (state, extract(fmu), os.getpid())
+    return _UNZIPPED[path][1]
+
+
+@atexit.register
+def _remove_unzipped() -> None:
+    for _, folder, owner in _UNZIPPED.values():
+        if owner == os.getpid():
+            shutil.rmtree(folder, ignore_errors=True)
+    _UNZIPPED.clear()
 
 
 def _initialise(instances: dict[str, _Instance], system: System, layout: _Layout) -> None:
