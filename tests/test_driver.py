@@ -182,10 +182,10 @@ def test_a_throttle_pedal_gives_the_engine_torque_through_the_present_gear():
 def test_no_limit_cycle_at_the_default_step(variant):
     """WLTC 1, whose slow cruise near 13.5 km/h had the 4 Hz limit cycle at 10 ms (wheel power 460 W mean with a
     3.2 kW standard deviation; docs/powertrain.md): at the default 10 ms step the wheel power's 2-8 Hz content in
-    cruise is within 25 % of the 2 ms run's (the trace's own 1 s steps put the same content into both). The traction
-    CVT's fuel is within 0.05 % of the 2 ms run's; the baselines' within 0.3 % (measured: the ideal CVT -0.21 %, the
-    six-speed -0.09 %, the step convergence of their ratio laws, not the driver's loop: docs/studies.md).
-    benchmarks/driver_study.py prints the same for every cycle."""
+    cruise is within 25 % of the 2 ms run's (the trace's own 1 s steps put the same content into both), and the fuel
+    within 0.05 % of the 2 ms run's for all three cars (measured: the traction CVT -0.03 %, the ideal CVT -0.007 %, the
+    six-speed -0.020 %; the baselines were -0.21 and -0.09 % while their shafts handed over a damper torque biased by
+    the held load speed: vehicle/components/shaft.py). benchmarks/driver_study.py prints the same for every cycle."""
     from vehicle import resolve
     from vehicle.design.scenario import load_scenario
     from vehicle.studies.cycle import run_variant
@@ -199,4 +199,4 @@ def test_no_limit_cycle_at_the_default_step(variant):
         runs.append((summarise_cosim(design, variant, result).fuel_L_per_100km, wheel_power_band_W(result)))
     (fuel, band), (fuel_fine, band_fine) = runs
     assert band <= 1.25 * band_fine
-    assert fuel == pytest.approx(fuel_fine, rel=5e-4 if variant == "cvt" else 3e-3)
+    assert fuel == pytest.approx(fuel_fine, rel=5e-4)

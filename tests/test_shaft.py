@@ -24,4 +24,21 @@ def test_coefficients_give_the_step_torque():
     shaft = CompliantShaft(5000.0, 50.0, 0.5, twist=0.01)
     a, b = shaft.coefficients(0.01, 2.0)
     assert shaft.advance(0.01, 2.0, 3.0) == pytest.approx(a + b * 3.0)
-    assert shaft.torque(0.0) == pytest.approx(5000.0 * shaft.twist)
+    assert shaft.output_torque() == pytest.approx(5000.0 * shaft.twist + 50.0 * 2.5)  # theta 1/2: the mean speed
+
+
+@pytest.mark.parametrize("theta", [1.0, 0.5])
+def test_the_torque_handed_over_is_the_law_the_step_used(theta):
+    """The other side's speed ramps at a and is held over each step: the relative speed runs from -a dt / 2 to
+    +a dt / 2 and the twist holds still. The torque handed over is the step's: with the implicit midpoint rule
+    (theta = 1/2) the spring's alone, where the damper at the step's end relative speed would add d a dt / 2
+    (3.6 N m at the baselines' d = 50 N m s/rad and FTP-75's decelerations); with a backward-Euler body (theta = 1)
+    the damper acts at the end speed over the step, and that is what is handed over."""
+    k, d, a, dt = 5000.0, 50.0, -14.5, 0.01
+    shaft = CompliantShaft(k, d, theta, twist=-0.002)
+    for _ in range(100):
+        used = shaft.advance(dt, -a * dt / 2.0, a * dt / 2.0)
+    assert shaft.twist == pytest.approx(-0.002, abs=1e-15)
+    assert shaft.output_torque() == pytest.approx(k * shaft.twist + (d * a * dt / 2.0 if theta == 1.0 else 0.0),
+                                                  abs=1e-12)
+    assert used == pytest.approx(shaft.output_torque(), abs=1e-12)  # the step's torque at the still twist

@@ -82,6 +82,7 @@ class Clutch(Component):
         w = p["initial_engine_speed_rpm"] * RPM
         self.x = {"wf": w, "wd": w * self._engagement(w), "e_in": 0.0, "e_out": 0.0, "e_slip": 0.0, "friction": 0.0}
         self.x["stored0"] = self._stored()
+        self.damper.damper_speed = self.x["wd"] - self.inputs["transmission_speed_rad_s"]
         self._outputs()
 
     def _engagement(self, w):
@@ -136,7 +137,7 @@ class Clutch(Component):
         stored = self._stored()
         elastic = self.damper.energy_elastic_J
         self.outputs.update(engine_speed_rad_s=x["wf"],
-                            clutch_torque_Nm=self.damper.torque(x["wd"] - self.inputs["transmission_speed_rad_s"]),
+                            clutch_torque_Nm=self.damper.output_torque(),
                             slip_speed_rad_s=x["wf"] - x["wd"], engagement=self._engagement(x["wf"]),
                             energy_input_J=x["e_in"], energy_output_J=x["e_out"], energy_slip_J=x["e_slip"],
                             energy_damping_J=self.damper.energy_damping_J, energy_kinetic_J=stored - elastic,

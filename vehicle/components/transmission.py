@@ -106,6 +106,7 @@ class Transmission(Component):
                   "ratio": 1.0 / self.gears[0] if stepped else p["initial_ratio"], "e_in": 0.0, "e_out": 0.0,
                   "e_loss": 0.0, "p_loss": 0.0, "power": 0.0}
         self.x["r_from"] = self.x["ratio"]
+        self.shaft.damper_speed = self.x["ratio"] * self.x["w"] - self.inputs["load_speed_rad_s"]
         self._outputs()
 
     def _ratio(self, dt):
@@ -153,8 +154,7 @@ class Transmission(Component):
     def _outputs(self):
         x, p = self.x, self.p
         self.outputs.update(
-            input_speed_rad_s=x["w"], output_torque_Nm=self.shaft.torque(x["ratio"] * x["w"] - self.inputs[
-                "load_speed_rad_s"]),
+            input_speed_rad_s=x["w"], output_torque_Nm=self.shaft.output_torque(),
             actual_ratio=x["ratio"], gear=float(x["gear"]), efficiency=p["gear_efficiency"] if p["mode"] == 1 else 1.0,
             loss_W=x["p_loss"], energy_input_J=x["e_in"], energy_output_J=x["e_out"], energy_loss_J=x["e_loss"],
             energy_shaft_damping_J=self.shaft.energy_damping_J,
