@@ -25,9 +25,11 @@ CAUSALITY = {"parameter": "p", "input": "i", "output": "o", "local": "l"}
 
 
 class Host:
-    """A minimal FMPy host around one instance, with the log messages collected."""
+    """A minimal FMPy host around one instance, with the log messages collected. ``folder``: the FMU already
+    extracted there (kept), else it is extracted for the host and removed with it. An instance the FMU refuses raises
+    RuntimeError with its log."""
 
-    def __init__(self, path, name="cvt", start=None, initialize=True):
+    def __init__(self, path, name="cvt", start=None, initialize=True, folder=None):
         self.md = read_model_description(path)
         self.var = {v.name: v for v in self.md.modelVariables}
         self.vr = {n: v.valueReference for n, v in self.var.items()}
@@ -38,11 +40,15 @@ class Host:
         libc.calloc.restype = ctypes.c_void_p
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(lambda n, s: libc.calloc(n, s))
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(lambda p: libc.free(ctypes.c_void_p(p)))
-        folder = fmpy_extract(path)
-        weakref.finalize(self, shutil.rmtree, folder, True)  # the extraction goes with the host (33 GB had piled up)
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=folder, instanceName=name,
+        if folder is None:
+            folder = fmpy_extract(path)
+            weakref.finalize(self, shutil.rmtree, folder, True)  # the extraction goes with the host (33 GB had piled up)
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(folder), instanceName=name,
                              modelIdentifier=self.md.coSimulation.modelIdentifier)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+        try:
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+        except Exception:  # noqa: BLE001 - FMPy raises a bare Exception when fmi2Instantiate returns NULL
+            raise RuntimeError("; ".join(m for _, _, m in self.messages) or "no log message") from None
         self.fmu.setupExperiment(startTime=0.0)
         for key, value in (start or {}).items():
             self.set(key, value)

@@ -17,7 +17,7 @@ from cvt_fmu.crosscheck import REFERENCE_OUTPUTS, TOLERANCES, write_cross_check
 from cvt_fmu.fmi.build import zig_available
 from cvt_fmu.fmu import build_cvt_fmu
 
-from fmu_host import compile_host, extract
+from fmu_host import Host, compile_host, extract
 
 
 @pytest.fixture(scope="module")
@@ -183,16 +183,6 @@ def test_damaged_tables_are_refused_when_the_fmu_is_instantiated(native, tmp_pat
     """The kernel no longer checks the tables' checksum at every initialization (a cold CVT's 252 MB took 0.14 s
     each time, and a host's initialization rebuilds the model several times): the FMU checks it once, when it reads
     the file, and a damaged one is refused there with one line naming the file."""
-    import ctypes
-
-    from fmpy.fmi2 import (
-        FMU2Slave,
-        fmi2CallbackAllocateMemoryTYPE,
-        fmi2CallbackFreeMemoryTYPE,
-        fmi2CallbackFunctions,
-        fmi2CallbackLoggerTYPE,
-    )
-
     fmu, _ = native
     folder = tmp_path / "x"
     extract(fmu, folder)
@@ -200,16 +190,5 @@ def test_damaged_tables_are_refused_when_the_fmu_is_instantiated(native, tmp_pat
     data = bytearray(tables.read_bytes())
     data[len(data) // 2] ^= 1
     tables.write_bytes(bytes(data))
-    md = read_model_description(str(fmu))
-    messages = []
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, message: messages.append(message.decode()))
-    libc = ctypes.CDLL(None)
-    libc.calloc.restype = ctypes.c_void_p
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(lambda n, s: libc.calloc(n, s))
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(lambda p: libc.free(ctypes.c_void_p(p)))
-    instance = FMU2Slave(guid=md.guid, unzipDirectory=str(folder), instanceName="cvt",
-                         modelIdentifier=md.coSimulation.modelIdentifier)
-    with pytest.raises(Exception):  # noqa: B017 - FMPy raises a bare Exception when fmi2Instantiate returns NULL
-        instance.instantiate(callbacks=callbacks, loggingOn=True)
-    assert any("checksum mismatch" in m and tables.name in m for m in messages), messages
+    with pytest.raises(RuntimeError, match=rf"contact tables {tables.name}: CVTB checksum mismatch"):
+        Host(str(fmu), folder=folder)

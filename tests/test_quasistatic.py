@@ -120,11 +120,10 @@ def test_the_baselines_agree_with_their_co_simulation(cycle):
     from vehicle.studies.summary import summarise_cosim
 
     design = resolve(f"midsize_{cycle}")
-    for variant, substeps in (("ideal_cvt", 1), ("stepped", 3)):
+    for variant, substeps, bound in (("ideal_cvt", 1, 0.015), ("stepped", 3, 0.02)):
         cosim = summarise_cosim(design, variant, run_variant(design, variant))
         qs = quasi_static(design, variant, substeps=substeps)
-        assert qs.fuel_L_per_100km == pytest.approx(cosim.fuel_L_per_100km, rel=0.015 if variant == "ideal_cvt" else 0.02), \
-            variant
+        assert qs.fuel_L_per_100km == pytest.approx(cosim.fuel_L_per_100km, rel=bound), variant
 
 
 def test_light_engine_braking_burns_what_the_co_simulated_engine_burns(wltc):

@@ -89,9 +89,9 @@ int cvt_layout_matches(int kind, const char *names, size_t n);
 size_t cvt_model_size(void);
 /* build a model from a tables container (kept alive by the caller, who verifies its checksum once: the native FMU
    when it reads the file, cvt_fmu.container.read in Python; this checks its structure), the design scalars, the
-   parameters and, for clamping mode 3, the capacity table (kept alive too; NULL and 0 otherwise): n_clamping doubles laid out as
-   [n_tilts, n_forces, tilts [rad] (n_tilts), forces [N] (n_forces), forward and reverse capacity [N m]
-   (n_tilts x n_forces each, tilt-major)] (cvt_fmu/clamping.py); 0 or an error code with a message */
+   parameters and, for clamping mode 3, the capacity table (kept alive too; NULL and 0 otherwise): n_clamping
+   doubles laid out as [n_tilts, n_forces, tilts [rad] (n_tilts), forces [N] (n_forces), forward and reverse
+   capacity [N m] (n_tilts x n_forces each, tilt-major)] (cvt_fmu/clamping.py); 0 or an error code with a message */
 int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *design, const double *parameters,
                    const double *clamping, size_t n_clamping, char *msg, int len);
 /* consistent initial state: rolling without creep at the input speed and the ideal ratio (saturated to the range) */

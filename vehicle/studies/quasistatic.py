@@ -399,7 +399,7 @@ def _lag(x, dt, tau, start):
     alpha = -np.expm1(-decay)
     # the value at each interval's start, y+ = y + a (v - y), in closed form y_k = C_k (y_b + sum_j a_j v_j / C_j+1)
     # with C_k = exp(-(L_k - L_b)) (L the cumulative decay) over blocks b in which L - L_b stays below _LAG_BLOCK, so
-    # that 1 / C cannot overflow; numpy per block instead of a float loop per interval (4 times faster)
+    # that 1 / C cannot overflow; numpy per block instead of a float loop per interval (3 times faster)
     cumulative = np.concatenate(([0.0], np.cumsum(decay)))
     begin = np.empty(len(x) + 1)
     begin[0], b = start, 0
