@@ -419,7 +419,7 @@ class DynamicCVT:
         """
         state, inputs, out, before = self._ptrs
         self._before[:] = self.out
-        rc = self._lib.lib.cvt_step(self._model, state, inputs, dt, out, self._msg, 256)
+        rc = self._lib.lib.cvt_step(self._model, state, inputs, dt, out, None, self._msg, 256)
         if rc == 0 and self._lib.lib.cvt_notice(before, out, inputs, self._msg, 256):
             self.notices.append(self.message)
         return rc

@@ -18,7 +18,7 @@ from .binaries import library
 
 __all__ = ["load_kernel", "LAYOUT_KINDS", "KernelLibrary"]
 
-LAYOUT_KINDS = ("input", "output", "state", "parameter", "design", "grid")
+LAYOUT_KINDS = ("input", "output", "state", "parameter", "design", "grid", "deferred")
 _P = ctypes.POINTER(ctypes.c_double)
 _D, _I, _S, _V = ctypes.c_double, ctypes.c_int, ctypes.c_size_t, ctypes.c_void_p
 
@@ -36,7 +36,7 @@ class KernelLibrary:
         lib.cvt_model_init.restype = _I
         lib.cvt_initial_state.argtypes = [_V, _P, _D, _D]
         lib.cvt_initial_state.restype = None
-        lib.cvt_step.argtypes = [_V, _P, _P, _D, _P, ctypes.c_char_p, _I]
+        lib.cvt_step.argtypes = [_V, _P, _P, _D, _P, _V, ctypes.c_char_p, _I]  # no CvtStep: every output
         lib.cvt_step.restype = _I
         lib.cvt_contact_traction.argtypes = [_V, _I, _D, _D, _D, _D, _D, _D, _P]
         lib.cvt_contact_traction.restype = None

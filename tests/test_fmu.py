@@ -91,6 +91,41 @@ def test_native_equals_the_python_runtime(fmus, name):
     assert np.ptp(r["native"][:, 3]) > 0.05  # the ratio moved
 
 
+def test_outputs_left_until_read_equal_the_ones_read_at_every_step(fmus):
+    # the native FMU leaves its costly outputs (the safety factor's peak scan, the film temperatures) until a host
+    # reads them: read late, after a rejected step and after a saved and restored state, they are what the Python
+    # runtime (the same kernel, every output at every step) gives
+    from cvt_fmu.kernel import load_kernel
+
+    deferred = load_kernel().layout["deferred"]
+    start = {"initial_input_speed_rad_s": 200.0}
+    every = Host(fmus[("half-toroidal", "python")], name="every", start=start)
+    late = Host(fmus[("half-toroidal", "native")], name="late", start=start)
+    names = [v.name for v in every.md.modelVariables if v.causality == "output"]
+    assert "traction_safety_factor" in deferred and set(deferred) < set(names)
+    pick = [names.index(n) for n in deferred]
+    seen, saved = [], None
+    for k in range(160):
+        inputs = {"input_torque_Nm": 40.0 + 0.5 * k, "load_speed_rad_s": 200.0, "ratio_command": 1.0 + 0.002 * k}
+        for host in (every, late):
+            for key, value in inputs.items():
+                host.set(key, value)
+            host.step(0.01)
+        seen.append(every.get(*names))
+        late.get("input_speed_rad_s", "output_torque_Nm")  # the coupling outputs only
+        if k == 60:
+            saved = late.fmu.getFMUstate()
+        if k % 40 == 39:
+            assert late.get(*deferred) == [seen[-1][i] for i in pick]
+    assert len({row[names.index("traction_safety_factor")] for row in seen}) > 100  # it moved
+    late.set("input_torque_Nm", 1e5)  # the speeds run away within the step: rejected, the state kept
+    with pytest.raises(FMICallException):
+        late.fmu.doStep(late.t, 1.0)
+    assert late.get(*names) == seen[-1]
+    late.fmu.setFMUstate(saved)
+    assert late.get(*deferred) == [seen[60][i] for i in pick]
+
+
 def test_fmpy_simulation_settles_like_the_python_model(fmus):
     from cvt_fmu.dynamics import DynamicCVT
     from cvt_fmu.variators import PlanetaryVariator

@@ -76,7 +76,8 @@ enum CvtGrid { CVT_GRID(CVT_GRID_ITEM) CVT_N_GRID };
 #undef CVT_GRID_ITEM
 
 enum CvtLayoutKind {
-    CVT_LAYOUT_INPUT, CVT_LAYOUT_OUTPUT, CVT_LAYOUT_STATE, CVT_LAYOUT_PARAMETER, CVT_LAYOUT_DESIGN, CVT_LAYOUT_GRID
+    CVT_LAYOUT_INPUT, CVT_LAYOUT_OUTPUT, CVT_LAYOUT_STATE, CVT_LAYOUT_PARAMETER, CVT_LAYOUT_DESIGN, CVT_LAYOUT_GRID,
+    CVT_LAYOUT_DEFERRED
 };
 
 typedef struct CvtModel CvtModel;
@@ -96,8 +97,25 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
                    const double *clamping, size_t n_clamping, char *msg, int len);
 /* consistent initial state: rolling without creep at the input speed and the ideal ratio (saturated to the range) */
 void cvt_initial_state(const CvtModel *m, double *state, double input_speed, double ideal_ratio);
-/* advance by dt (0: outputs only); 0, or an error code with a message and the state unchanged */
-int cvt_step(const CvtModel *m, double *state, const double *inputs, double dt, double *outputs, char *msg, int len);
+/* the outputs a step may leave to be computed when a host reads them: the traction safety factor's peak scan and
+   the film temperatures, the cost of a third of a thermal step, which few hosts read at every step */
+#define CVT_DEFERRED(X) \
+    X(traction_safety_factor) X(traction_reserve) X(film_temperature_input_max_C) X(film_temperature_input_mean_C) \
+    X(film_temperature_output_max_C) X(film_temperature_output_mean_C) X(film_temperature_idler_max_C) \
+    X(film_temperature_idler_mean_C)
+
+/* what cvt_deferred needs of the last step (cvt_step_size() bytes, allocated by the caller) */
+typedef struct CvtStep CvtStep;
+size_t cvt_step_size(void);
+/* advance by dt (0: outputs only); 0, or an error code with a message and the state, the outputs and *last
+   unchanged. last NULL: every output; else the deferred ones (CVT_DEFERRED) are left as they were (unless gross slip
+   begins) until cvt_deferred computes them from *last */
+int cvt_step(const CvtModel *m, double *state, const double *inputs, double dt, double *outputs, CvtStep *last,
+             char *msg, int len);
+/* the deferred outputs of the last step into outputs, if they are not computed yet: 1 when it computed them */
+int cvt_deferred(const CvtModel *m, CvtStep *last, double *outputs);
+/* a new *last, or one whose step is not wanted any more (the state was replaced): nothing deferred */
+void cvt_step_reset(CvtStep *last);
 /* interpolated traction of contact i (for tests): F, M, dF/dc, dF/ds, dM/dc, dM/ds, p_max, F_lim, the film's max
    and mean temperature rise [K] */
 void cvt_contact_traction(const CvtModel *m, int i, double tilt, double fn, double u, double temp, double cv, double s,

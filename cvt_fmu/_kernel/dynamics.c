@@ -89,13 +89,18 @@ static const char *const STATE_NAMES[] = {CVT_STATES(CVT_NAME_ITEM) NULL};
 static const char *const PARAMETER_NAMES[] = {CVT_PARAMETERS(CVT_NAME_ITEM) NULL};
 static const char *const DESIGN_NAMES[] = {CVT_DESIGN(CVT_NAME_ITEM) NULL};
 static const char *const GRID_NAMES[] = {CVT_GRID(CVT_NAME_ITEM) NULL};
+static const char *const DEFERRED_NAMES[] = {CVT_DEFERRED(CVT_NAME_ITEM) NULL};
+#define CVT_DEFERRED_ITEM(name) DEFERRED_##name = OUT_##name,  /* each one an output: else it does not compile */
+enum { CVT_DEFERRED(CVT_DEFERRED_ITEM) };
+#undef CVT_DEFERRED_ITEM
 #undef CVT_NAME_ITEM
 
 const char *cvt_layout(int kind, int i) {
     static const char *const *const lists[] = {INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, PARAMETER_NAMES, DESIGN_NAMES,
-                                               GRID_NAMES};
-    static const int sizes[] = {CVT_N_INPUT, CVT_N_OUTPUT, CVT_N_STATE, CVT_N_PARAMETER, CVT_N_DESIGN, CVT_N_GRID};
-    if (kind < 0 || kind > CVT_LAYOUT_GRID || i < 0 || i >= sizes[kind]) return NULL;
+                                               GRID_NAMES, DEFERRED_NAMES};
+    static const int sizes[] = {CVT_N_INPUT, CVT_N_OUTPUT, CVT_N_STATE, CVT_N_PARAMETER, CVT_N_DESIGN, CVT_N_GRID,
+                                (int)(sizeof(DEFERRED_NAMES) / sizeof(DEFERRED_NAMES[0])) - 1};
+    if (kind < 0 || kind > CVT_LAYOUT_DEFERRED || i < 0 || i >= sizes[kind]) return NULL;
     return lists[kind][i];
 }
 
@@ -150,7 +155,8 @@ typedef struct { double f, m, fc, fs, mc, ms, pmax, flim; } Traction;
    the sources' Hermite data of the cell a lookup falls in are blended once (the last two cells are kept for the
    next lookups of the substep, which fall in them mostly) and one patch is evaluated. */
 typedef struct {
-    int nsrc, src[16];          /* offsets of the source tables (in [nt][nk][nl][ns] units) */
+    int nsrc;
+    const double *src[16], *rise[16];  /* the source tables: traction, film temperature (thermal only) */
     double wsrc[16], sc[5], scale, kf, km;
     int cell_half[2], cell_i[2], cell_j[2], last;
     double cell[2][2][2][2][4]; /* blended data of the two cells used last: [lr node][beta node][f, m][value, d] */
@@ -192,7 +198,8 @@ static void locate_contact(const Contact *c, double tilt, double log_fn, double 
             int idx;
             if (ws == 0.0) continue;
             idx = (((jt + e) * c->nk + k + a) * c->nl + l + b) * c->ns + js + j;
-            nd->src[nd->nsrc] = idx;
+            nd->src[nd->nsrc] = c->table + (size_t)idx * 2 * c->nr * c->nw * 8;
+            nd->rise[nd->nsrc] = c->thermal ? c->temperature + (size_t)idx * 2 * c->nr * c->nw * 2 : NULL;
             nd->wsrc[nd->nsrc++] = ws;
             nd->kf += ws * c->newtonian[(size_t)idx * 2];
             nd->km += ws * c->newtonian[(size_t)idx * 2 + 1];
@@ -208,52 +215,59 @@ static void locate_contact(const Contact *c, double tilt, double log_fn, double 
     nd->last = 0;
 }
 
+/* the sources' Hermite data of cell (half, i, j) blended into cell[lr node][beta node][f, m][value, d]: both fields,
+   or (force_only) f alone. Per corner, the sources summed in registers, in the sources' order; the two beta nodes
+   of a rho node are adjacent in the tables. */
+static void blend(const Contact *c, const Nodes *nd, int half, int i, int j, int force_only, double cell[2][2][2][4]) {
+    int n, a, k;
+    for (a = 0; a < 2; a++) {
+        size_t at = (((size_t)half * c->nr + i + a) * c->nw + j) * 8;
+        double *out = &cell[a][0][0][0];
+        for (k = 0; k < 16; k += force_only ? 8 : 4) {  /* four sums at a time: [beta node][field] */
+            double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+            for (n = 0; n < nd->nsrc; n++) {
+                const double *p = nd->src[n] + at + k, w = nd->wsrc[n];
+                s0 += w * p[0]; s1 += w * p[1]; s2 += w * p[2]; s3 += w * p[3];
+            }
+            out[k] = s0; out[k + 1] = s1; out[k + 2] = s2; out[k + 3] = s3;
+        }
+    }
+}
+
 /* the blended Hermite data of cell (half, i, j): one of the two kept, else blended into the older slot */
 static int blended_cell(const Contact *c, Nodes *nd, int half, int i, int j) {
-    size_t per = 2 * (size_t)c->nr * c->nw * 8;
-    int n, a, k, slot;
+    int slot;
     for (slot = 0; slot < 2; slot++)
         if (nd->cell_half[slot] == half && nd->cell_i[slot] == i && nd->cell_j[slot] == j) {
             nd->last = slot;
             return slot;
         }
     slot = 1 - nd->last;
-    /* per corner, the sources summed in registers (in the sources' order); the two beta nodes of a rho node are
-       adjacent in the tables */
-    for (a = 0; a < 2; a++) {
-        size_t at = (((size_t)half * c->nr + i + a) * c->nw + j) * 8;
-        double *out = &nd->cell[slot][a][0][0][0];
-        for (k = 0; k < 16; k += 4) {  /* four sums at a time, in registers */
-            double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-            for (n = 0; n < nd->nsrc; n++) {
-                const double *p = c->table + (size_t)nd->src[n] * per + at + k, w = nd->wsrc[n];
-                s0 += w * p[0]; s1 += w * p[1]; s2 += w * p[2]; s3 += w * p[3];
-            }
-            out[k] = s0; out[k + 1] = s1; out[k + 2] = s2; out[k + 3] = s3;
-        }
-    }
+    blend(c, nd, half, i, j, 0, nd->cell[slot]);
     nd->cell_half[slot] = half; nd->cell_i[slot] = i; nd->cell_j[slot] = j;
     nd->last = slot;
     return slot;
 }
 
-/* bicubic Hermite patch of the blended tables: f, m and their derivatives in (log10 rho, beta) */
-static void patch(const Contact *c, Nodes *nd, double lr, double beta, double r[6]) {
+/* bicubic Hermite patch of the blended tables: f, m and their derivatives in (log10 rho, beta); force_only: f and
+   its derivatives alone, from a cell blended for them (the two cells kept are left as they are) */
+static void patch(const Contact *c, Nodes *nd, double lr, double beta, int force_only, double r[6]) {
     int half = beta > PI_4 ? 1 : 0, i, j, q, a, b;
     double bl = beta - half * PI_4, t, u, hold = 0.0;
     double lr_max = c->lr0 + c->dlr * (c->nr - 1);
-    double ht[2][2], hu[2][2], dht[2][2], dhu[2][2], t2, t3, u2, u3;
-    double (*cell)[2][2][4];
+    double ht[2][2], hu[2][2], dht[2][2], dhu[2][2], t2, t3, u2, u3, own[2][2][2][4];
+    double (*cell)[2][2][4] = own;
     if (lr > lr_max) { lr = lr_max; hold = 1.0; }
     i = locate(lr, c->lr0, c->dlr, c->nr, &t);
     j = locate(bl, 0.0, c->dbeta, c->nw, &u);
-    cell = nd->cell[blended_cell(c, nd, half, i, j)];
+    if (force_only) blend(c, nd, half, i, j, 1, own);
+    else cell = nd->cell[blended_cell(c, nd, half, i, j)];
     t2 = t * t; t3 = t2 * t; u2 = u * u; u3 = u2 * u;
     ht[0][0] = 2 * t3 - 3 * t2 + 1; ht[0][1] = -2 * t3 + 3 * t2; ht[1][0] = t3 - 2 * t2 + t; ht[1][1] = t3 - t2;
     hu[0][0] = 2 * u3 - 3 * u2 + 1; hu[0][1] = -2 * u3 + 3 * u2; hu[1][0] = u3 - 2 * u2 + u; hu[1][1] = u3 - u2;
     dht[0][0] = 6 * t2 - 6 * t; dht[0][1] = -6 * t2 + 6 * t; dht[1][0] = 3 * t2 - 4 * t + 1; dht[1][1] = 3 * t2 - 2 * t;
     dhu[0][0] = 6 * u2 - 6 * u; dhu[0][1] = -6 * u2 + 6 * u; dhu[1][0] = 3 * u2 - 4 * u + 1; dhu[1][1] = 3 * u2 - 2 * u;
-    for (q = 0; q < 2; q++) {
+    for (q = 0; q < (force_only ? 1 : 2); q++) {
         double v = 0, vt = 0, vu = 0, dx = c->dlr, dy = c->dbeta;
         for (a = 0; a < 2; a++)
             for (b = 0; b < 2; b++) {
@@ -269,8 +283,9 @@ static void patch(const Contact *c, Nodes *nd, double lr, double beta, double r[
     }
 }
 
-/* the traction of a contact from its blended tables at creep velocity cv and spin rate s */
-static void traction(const Contact *c, Nodes *nd, double cv, double s, Traction *out) {
+/* the traction of a contact from its blended tables at creep velocity cv and spin rate s (force_only: out->f alone
+   is set) */
+static void traction(const Contact *c, Nodes *nd, double cv, double s, int force_only, Traction *out) {
     double ay = nd->sc[1], flim = nd->sc[2], sa = s * ay, v2 = cv * cv + sa * sa, v = sqrt(v2);
     double lr = v > 0.0 ? log10(nd->scale * v) : -1e300;
     out->pmax = nd->sc[0];
@@ -285,8 +300,9 @@ static void traction(const Contact *c, Nodes *nd, double cv, double s, Traction 
         double C = fabs(cv), S = fabs(s), sgc = cv < 0 ? -1.0 : 1.0, sgs = s < 0 ? -1.0 : 1.0;
         double beta = atan2(C, S * ay), r[6];
         double dlr_dC = C / (v2 * LN10), dlr_dS = S * ay * ay / (v2 * LN10), db_dC = S * ay / v2, db_dS = -C * ay / v2;
-        patch(c, nd, lr, beta, r);
+        patch(c, nd, lr, beta, force_only, r);
         out->f = sgc * flim * r[0];
+        if (force_only) return;
         out->fc = flim * (r[1] * dlr_dC + r[2] * db_dC);
         out->fs = sgc * sgs * flim * (r[1] * dlr_dS + r[2] * db_dS);
         out->m = sgs * flim * ay * r[3];
@@ -298,19 +314,18 @@ static void traction(const Contact *c, Nodes *nd, double cv, double s, Traction 
 /* the largest |F| [N] of a heated contact from the creep velocity c0 to the limit lim (signed alike) at spin rate s:
    the blended tables' f at each rho node crossed (linear in beta between its nodes), and at both ends. The peak of
    a heated curve is flat: between rho nodes a quarter of a decade apart it is missed by a few tenths of a per cent,
-   on the safe side. f0: |F| at c0 (the caller's, when it has it; else < 0 and it is computed here). */
+   on the safe side. The curve has one peak (it rises with the creep until the heating turns it down), so the scan
+   stops at the first node below the one before it: beyond it, nodes and limit lie lower still. f0: |F| at c0 (the
+   caller's, when it has it; else < 0 and it is computed here). */
 static double peak_traction(const Contact *c, Nodes *nd, double c0, double f0, double lim, double s) {
-    double ay = nd->sc[1], flim = nd->sc[2], sa = fabs(s) * ay, best, lr0, lr1, v, step;
-    size_t per = 2 * (size_t)c->nr * c->nw * 8;
+    double ay = nd->sc[1], flim = nd->sc[2], sa = fabs(s) * ay, best, lr0, lr1, v, step, before = -1.0;
     Traction t;
     int k, k0, k1;
     if (f0 < 0.0) {
-        traction(c, nd, c0, s, &t);
+        traction(c, nd, c0, s, 1, &t);
         f0 = fabs(t.f);
     }
     best = f0;
-    traction(c, nd, lim, s, &t);
-    if (fabs(t.f) > best) best = fabs(t.f);
     lr0 = log10(nd->scale * sqrt(c0 * c0 + sa * sa));
     lr1 = log10(nd->scale * sqrt(lim * lim + sa * sa));
     k0 = (int)ceil((lr0 - c->lr0) / c->dlr);
@@ -324,18 +339,24 @@ static double peak_traction(const Contact *c, Nodes *nd, double c0, double f0, d
         /* the creep whose sliding speed puts it on this rho node, its beta and the nodes around it */
         double cc, beta, bl, u, f = 0.0;
         int half, j, n;
+        size_t at;
         if (v <= sa) continue;
         cc = sqrt(v * v - sa * sa);
         beta = atan2(cc, sa);
         half = beta > PI_4 ? 1 : 0;
         bl = beta - half * PI_4;
         j = locate(bl, 0.0, c->dbeta, c->nw, &u);
+        at = (((size_t)half * c->nr + k) * c->nw + j) * 8;
         for (n = 0; n < nd->nsrc; n++) {
-            const double *p = c->table + (size_t)nd->src[n] * per + (((size_t)half * c->nr + k) * c->nw + j) * 8;
+            const double *p = nd->src[n] + at;
             f += nd->wsrc[n] * ((1.0 - u) * p[0] + u * p[8]);
         }
         if (flim * f > best) best = flim * f;
+        if (f < before) return best;  /* past the peak */
+        before = f;
     }
+    traction(c, nd, lim, s, 1, &t);
+    if (fabs(t.f) > best) best = fabs(t.f);
     return best;
 }
 
@@ -343,7 +364,6 @@ static double peak_traction(const Contact *c, Nodes *nd, double c0, double f0, d
    the isothermal ones) */
 static void film_rise(const Contact *c, const Nodes *nd, double cv, double s, double rise[2]) {
     double ay = nd->sc[1], sa = s * ay, v = sqrt(cv * cv + sa * sa), lr, beta, bl, t, u;
-    size_t per = 2 * (size_t)c->nr * c->nw * 2;
     int half, i, j, n, q;
     rise[0] = rise[1] = 0.0;
     if (!c->thermal || v == 0.0) return;
@@ -356,7 +376,7 @@ static void film_rise(const Contact *c, const Nodes *nd, double cv, double s, do
     i = locate(lr, c->lr0, c->dlr, c->nr, &t);
     j = locate(bl, 0.0, c->dbeta, c->nw, &u);
     for (n = 0; n < nd->nsrc; n++) {
-        const double *tab = c->temperature + (size_t)nd->src[n] * per;
+        const double *tab = nd->rise[n];
         for (q = 0; q < 2; q++) {
 #define T_AT(a, b) tab[(((size_t)half * c->nr + i + (a)) * c->nw + j + (b)) * 2 + q]
             rise[q] += nd->wsrc[n] * ((1 - t) * ((1 - u) * T_AT(0, 0) + u * T_AT(0, 1))
@@ -448,6 +468,14 @@ typedef struct {
     int bulk_clamped;           /* the bulk temperature lies outside the tables' nodes (held at the edge) */
 } Step;
 
+/* the last step's forces, kept for its deferred outputs: two Steps, so that a step's substeps work in the other and
+   a failed step leaves the last one as it was */
+struct CvtStep {
+    Step st[2];
+    int current, pending;       /* the last step's Step; its deferred outputs are not computed yet */
+    double state[CVT_N_STATE];  /* the state after it */
+};
+
 static void contact_state(const CvtModel *m, const Step *st, const double *x, int i, double *cv, double *s) {
     const double *g = st->geo[i];
     double wb = x[body_index(m->contact[i].body)], wr = x[1];
@@ -476,7 +504,7 @@ static void residual(const CvtModel *m, Step *st, const double *x0, const double
         Traction *tr = &st->tr[i];
         double dc[NX] = {0}, ds[NX] = {0};
         contact_state(m, st, x, i, &st->c[i], &st->s[i]);
-        traction(&m->contact[i], &st->nodes[i], st->c[i], st->s[i], tr);
+        traction(&m->contact[i], &st->nodes[i], st->c[i], st->s[i], 0, tr);
         dc[ib] = g[0]; dc[1] = -g[1]; ds[ib] = g[2]; ds[1] = -g[3];
         R[ib] += N * (tr->f * g[0] + tr->m * g[2]);
         R[1] -= tr->f * g[1] + tr->m * g[3];
@@ -672,18 +700,17 @@ static int converged(const double R[NX], const double scale[NX], const double no
     return 1;
 }
 
-/* one backward-Euler substep; returns 0 on success, with the forces at the accepted state in *done */
-static int substep(const CvtModel *m, double *state, const double *in, double h, int *saturated, Step *done,
+/* one backward-Euler substep in *st; returns 0 on success, with the forces at the accepted state in *st */
+static int substep(const CvtModel *m, double *state, const double *in, double h, int *saturated, Step *st,
                    char *msg, int len) {
-    Step st;
     double x0[NX] = {state[ST_w_in], state[ST_w_roller], state[ST_w_idler], state[ST_w_out]}, x[NX], R[NX], Jac[NX][NX];
     double dx[NX], scale[NX], noise[NX], ts, res, N = m->n_rollers;
     int it, a, i;
-    prepare(m, state, in, actuator(m, state[ST_tilt], in, h, saturated), h, &st);
+    prepare(m, state, in, actuator(m, state[ST_tilt], in, h, saturated), h, st);
     memcpy(x, x0, sizeof(x));
-    residual(m, &st, x0, x, R, Jac, noise);
+    residual(m, st, x0, x, R, Jac, noise);
     /* torque scale: the input contact's limiting traction at its body radius, for all rollers */
-    ts = N * st.tr[0].flim * fabs(st.geo[0][0]) + 1e-12;
+    ts = N * st->tr[0].flim * fabs(st->geo[0][0]) + 1e-12;
     for (a = 0; a < NX; a++) scale[a] = ts;
     scale[1] = ts / N;
     res = scaled_norm(R, scale);
@@ -693,11 +720,11 @@ static int substep(const CvtModel *m, double *state, const double *in, double h,
         double lam = 1.0, trial[NX], Rt[NX], Jt[NX][NX], nt[NX], rt, step = 0.0;
         int tries;
         for (a = 0; a < NX; a++) R[a] = -R[a];
-        if (solve(Jac, R, dx)) { snprintf(msg, len, "singular Jacobian at tilt %g", st.tilt); return 1; }
+        if (solve(Jac, R, dx)) { snprintf(msg, len, "singular Jacobian at tilt %g", st->tilt); return 1; }
         for (a = 0; a < NX; a++) step = fmax(step, fabs(dx[a]) / (fabs(x[a]) + 1.0));
         for (tries = 0; ; tries++) {
             for (a = 0; a < NX; a++) trial[a] = x[a] + lam * dx[a];
-            residual(m, &st, x0, trial, Rt, Jt, nt);
+            residual(m, st, x0, trial, Rt, Jt, nt);
             rt = scaled_norm(Rt, scale);
             if (rt < res * (1.0 - 1e-4 * lam) || step < 1e-12 || tries == 10) break;
             lam *= 0.5;
@@ -705,7 +732,7 @@ static int substep(const CvtModel *m, double *state, const double *in, double h,
         if (!isfinite(rt)) { snprintf(msg, len, "non-finite residual"); return 1; }
         if (rt >= res && step >= 1e-12) {  /* no descent: keep the present iterate */
             for (a = 0; a < NX; a++) R[a] = -R[a];
-            residual(m, &st, x0, x, R, Jac, noise);
+            residual(m, st, x0, x, R, Jac, noise);
             break;
         }
         memcpy(x, trial, sizeof(x)); memcpy(R, Rt, sizeof(R)); memcpy(Jac, Jt, sizeof(Jac)); memcpy(noise, nt, sizeof(nt));
@@ -719,19 +746,19 @@ static int substep(const CvtModel *m, double *state, const double *in, double h,
     /* st now holds the forces and bearing torques at the accepted state x */
     {
         /* energies: each equation times its mid-step speed, so that the balance is exact */
-        double sig = m->out_sign, wrel = sig * x[3] - st.w_load, wrel_mid = 0.5 * (wrel + st.w_rel0);
-        double twist = st.twist0 + h * wrel_mid, twist_mid = 0.5 * (twist + st.twist0);
+        double sig = m->out_sign, wrel = sig * x[3] - st->w_load, wrel_mid = 0.5 * (wrel + st->w_rel0);
+        double twist = st->twist0 + h * wrel_mid, twist_mid = 0.5 * (twist + st->twist0);
         double t_shaft = m->shaft_k * twist_mid + m->shaft_d * wrel, mid[NX], slip = 0.0, spin = 0.0;
         for (a = 0; a < NX; a++) mid[a] = 0.5 * (x[a] + x0[a]);
         for (i = 0; i < m->ncontacts; i++) {
             double cm, sm;
-            contact_state(m, &st, mid, i, &cm, &sm);
-            slip += N * st.tr[i].f * cm * h;
-            spin += N * st.tr[i].m * sm * h;
+            contact_state(m, st, mid, i, &cm, &sm);
+            slip += N * st->tr[i].f * cm * h;
+            spin += N * st->tr[i].m * sm * h;
         }
-        state[ST_e_in] += st.torque_in * mid[0] * h;
-        state[ST_e_out] += t_shaft * st.w_load * h;
-        double bearing = (N * st.bearing_roller * mid[1] + st.bearing_idler * mid[2]) * h;
+        state[ST_e_in] += st->torque_in * mid[0] * h;
+        state[ST_e_out] += t_shaft * st->w_load * h;
+        double bearing = (N * st->bearing_roller * mid[1] + st->bearing_idler * mid[2]) * h;
         state[ST_e_slip] += slip;
         state[ST_e_spin] += spin;
         state[ST_e_bearing] += bearing;
@@ -746,72 +773,88 @@ static int substep(const CvtModel *m, double *state, const double *in, double h,
         state[ST_e_damping] += m->shaft_d * wrel * wrel_mid * h;
         state[ST_w_in] = x[0]; state[ST_w_roller] = x[1]; state[ST_w_idler] = x[2]; state[ST_w_out] = x[3];
         state[ST_twist] = twist;
-        state[ST_tilt] = st.tilt;
+        state[ST_tilt] = st->tilt;
     }
-    *done = st;
     return 0;
 }
 
-/* outputs at the present state: the forces of the last substep (at its accepted state, the film of its start), or
-   evaluated there when no substep was taken (done NULL) */
-static void outputs(const CvtModel *m, const double *state, const double *in, int saturated, const Step *done,
-                    double *out) {
-    Step st;
-    double x[NX] = {state[ST_w_in], state[ST_w_roller], state[ST_w_idler], state[ST_w_out]}, R[NX], Jac[NX][NX];
-    double N = m->n_rollers, p_slip = 0, p_spin = 0, p_bear, sf = 1e300, sf_rolling = 1e300, pmax = 0, tt, noise[NX];
-    double creeps[3] = {0, 0, 0}, sig = m->out_sign, ratio, ideal, p_in, absorbed, eff, p_ci = 0, p_co = 0;
-    double temps[3][2];
+/* the traction safety factor of contact i at the speeds x (st: the forces there): the largest traction up to the
+   creep limit (same spin, film) over the present one, at the limit (the isothermal traction rises with the creep)
+   or the peak of the heated curve from the present creep to the limit (peak_traction; cvt_fmu/steady.py refines
+   it); 1e300 for a contact without traction. bound_only: a heated contact within the limit answers 1 without its
+   scan (its factor is at least 1: the scan starts at its own traction) */
+static double contact_safety(const CvtModel *m, Step *st, const double *x, int i, int bound_only) {
+    const Contact *c = &m->contact[i];
+    double f = fabs(st->tr[i].f), sgn = st->tr[i].f > 0 ? 1.0 : -1.0, best;
+    double lim = m->max_creep * fabs(c->body == 0 ? x[body_index(c->body)] * st->geo[i][0] : x[1] * st->geo[i][1]);
+    if (!(f > 1e-9 * st->tr[i].flim && lim > 0.0)) return 1e300;
+    if (c->thermal) {
+        /* from the present creep (its traction known) or, beyond the limit, from the limit */
+        int within = fabs(st->c[i]) <= lim && (st->c[i] > 0) == (sgn > 0);
+        if (within && bound_only) return 1.0;
+        best = peak_traction(c, &st->nodes[i], within ? st->c[i] : sgn * fmin(fabs(st->c[i]), lim), within ? f : -1.0,
+                             sgn * lim, st->s[i]);
+    } else {
+        Traction cap;
+        traction(c, &st->nodes[i], sgn * lim, st->s[i], 1, &cap);
+        best = fabs(cap.f);
+    }
+    return best / f;
+}
+
+/* the outputs a step may leave until they are read (CVT_DEFERRED, cvt_kernel.h): the traction safety factor and
+   reserve, the film temperatures */
+static void deferred_outputs(const CvtModel *m, Step *st, const double *state, double *out) {
+    double x[NX] = {state[ST_w_in], state[ST_w_roller], state[ST_w_idler], state[ST_w_out]}, sf = 1e300, temps[3][2];
     int i, k;
     for (i = 0; i < 3; i++) temps[i][0] = temps[i][1] = state[ST_temp_elements];  /* no contact: the bulk */
-    if (done != NULL) {
-        st = *done;
-    } else {
-        prepare(m, state, in, state[ST_tilt], 1.0, &st);
-        residual(m, &st, x, x, R, Jac, noise);  /* x0 = x: only the forces */
+    for (i = 0; i < m->ncontacts; i++) {
+        double rise[2], ratio = contact_safety(m, st, x, i, 0);
+        film_rise(&m->contact[i], &st->nodes[i], st->c[i], st->s[i], rise);
+        for (k = 0; k < 2; k++) temps[m->contact[i].body][k] = st->bulk + rise[k];
+        if (ratio < sf) sf = ratio;
+    }
+    out[OUT_traction_safety_factor] = sf < 1e300 ? sf : 1e6;
+    out[OUT_traction_reserve] = 1.0 - 1.0 / out[OUT_traction_safety_factor];
+    out[OUT_film_temperature_input_max_C] = temps[0][0]; out[OUT_film_temperature_input_mean_C] = temps[0][1];
+    out[OUT_film_temperature_output_max_C] = temps[1][0]; out[OUT_film_temperature_output_mean_C] = temps[1][1];
+    out[OUT_film_temperature_idler_max_C] = temps[2][0]; out[OUT_film_temperature_idler_mean_C] = temps[2][1];
+}
+
+/* outputs at the present state: the forces of the last substep (at its accepted state, the film of its start,
+   in *st), or evaluated there when no substep was taken (have 0); the deferred ones (CVT_DEFERRED) too unless
+   `defer` (then only when gross slip begins: its notice names the safety factor) */
+static int outputs(const CvtModel *m, const double *state, const double *in, int saturated, Step *st, int have,
+                   double *out, int defer) {
+    double x[NX] = {state[ST_w_in], state[ST_w_roller], state[ST_w_idler], state[ST_w_out]}, R[NX], Jac[NX][NX];
+    double N = m->n_rollers, p_slip = 0, p_spin = 0, p_bear, sf_rolling = 1e300, pmax = 0, tt, noise[NX];
+    double creeps[3] = {0, 0, 0}, sig = m->out_sign, ratio, ideal, p_in, absorbed, eff, p_ci = 0, p_co = 0;
+    int i, k;
+    if (!have) {
+        prepare(m, state, in, state[ST_tilt], 1.0, st);
+        residual(m, st, x, x, R, Jac, noise);  /* x0 = x: only the forces */
     }
     for (i = 0; i < m->ncontacts; i++) {
         const Contact *c = &m->contact[i];
-        const double *g = st.geo[i];
-        double vb = x[body_index(c->body)] * g[0], vr = x[1] * g[1], lim;
-        double body_power = N * (st.tr[i].f * g[0] + st.tr[i].m * g[2]) * x[body_index(c->body)];
-        Traction cap;
-        p_slip += N * st.tr[i].f * st.c[i];
-        p_spin += N * st.tr[i].m * st.s[i];
+        const double *g = st->geo[i];
+        double vb = x[body_index(c->body)] * g[0], vr = x[1] * g[1];
+        double body_power = N * (st->tr[i].f * g[0] + st->tr[i].m * g[2]) * x[body_index(c->body)];
+        p_slip += N * st->tr[i].f * st->c[i];
+        p_spin += N * st->tr[i].m * st->s[i];
         /* power the contacts take from the input disc and give to the output disc (no inertia terms) */
         if (c->body == 0) p_ci += body_power;
         if (c->body == 1) p_co -= body_power;
-        if (st.tr[i].pmax > pmax) pmax = st.tr[i].pmax;
+        if (st->tr[i].pmax > pmax) pmax = st->tr[i].pmax;
         /* creep coefficient as in the papers: (driving - driven) / driving surface speed */
         if (c->body == 0) creeps[0] = fabs(vb) > 1e-9 ? 1.0 - fabs(vr) / fabs(vb) : 0.0;
         else creeps[c->body] = fabs(vr) > 1e-9 ? 1.0 - fabs(vb) / fabs(vr) : 0.0;
-        /* traction safety factor: the largest traction up to the creep limit (same spin, film) over the present
-           one: at the limit (the isothermal traction rises with the creep), or the peak of the heated curve from the
-           present creep to the limit (peak_traction; cvt_fmu/steady.py refines it) */
-        lim = m->max_creep * (c->body == 0 ? fabs(vb) : fabs(vr));
-        {
-            double rise[2];
-            film_rise(c, &st.nodes[i], st.c[i], st.s[i], rise);
-            temps[c->body][0] = st.bulk + rise[0];
-            temps[c->body][1] = st.bulk + rise[1];
-        }
-        if (fabs(st.tr[i].f) > 1e-9 * st.tr[i].flim && lim > 0.0) {
-            double ratio, sgn = st.tr[i].f > 0 ? 1.0 : -1.0, best = 0.0;
-            if (c->thermal) {
-                /* from the present creep (its traction known) or, beyond the limit, from the limit */
-                int within = fabs(st.c[i]) <= lim && (st.c[i] > 0) == (sgn > 0);
-                best = peak_traction(c, &st.nodes[i], within ? st.c[i] : sgn * fmin(fabs(st.c[i]), lim),
-                                     within ? fabs(st.tr[i].f) : -1.0, sgn * lim, st.s[i]);
-            } else {
-                traction(c, &st.nodes[i], sgn * lim, st.s[i], &cap);
-                best = fabs(cap.f);
-            }
-            ratio = best / fabs(st.tr[i].f);
-            if (ratio < sf) sf = ratio;
-            if (st.u[i] > SLIP_MIN_ROLLING && ratio < sf_rolling) sf_rolling = ratio;
+        if (st->u[i] > SLIP_MIN_ROLLING) {  /* gross slip: a rolling contact beyond its capacity */
+            double safety = contact_safety(m, st, x, i, 1);
+            if (safety < sf_rolling) sf_rolling = safety;
         }
     }
-    p_bear = N * st.bearing_roller * x[1] + st.bearing_idler * x[2];
-    ideal = ideal_ratio_at(m, st.tilt);
+    p_bear = N * st->bearing_roller * x[1] + st->bearing_idler * x[2];
+    ideal = ideal_ratio_at(m, st->tilt);
     ratio = fabs(x[0]) > 1e-9 ? sig * x[3] / x[0] : ideal;
     p_in = in[IN_input_torque_Nm] * x[0];
     /* efficiency of the variator: delivered over absorbed power of the contacts (Carbone eq 25, planetary eq 35);
@@ -825,18 +868,16 @@ static void outputs(const CvtModel *m, const double *state, const double *in, in
     out[OUT_idler_speed_rad_s] = x[2];
     out[OUT_actual_ratio] = ratio;
     out[OUT_ideal_ratio] = ideal;
-    out[OUT_tilt_angle_rad] = st.tilt;
+    out[OUT_tilt_angle_rad] = st->tilt;
     out[OUT_efficiency] = eff;
     out[OUT_speed_efficiency] = ideal > 0 && ratio > 0 ? (p_ci >= 0 ? ratio / ideal : ideal / ratio) : 0.0;
     out[OUT_torque_efficiency] = out[OUT_speed_efficiency] > 0 ? eff / out[OUT_speed_efficiency] : 0.0;
     out[OUT_loss_slip_W] = p_slip; out[OUT_loss_spin_W] = p_spin; out[OUT_loss_bearing_W] = p_bear;
     out[OUT_creep_input] = creeps[0]; out[OUT_creep_output] = creeps[1]; out[OUT_creep_idler] = creeps[2];
     out[OUT_max_pressure_Pa] = pmax;
-    out[OUT_traction_safety_factor] = sf < 1e300 ? sf : 1e6;
-    out[OUT_traction_reserve] = 1.0 - 1.0 / out[OUT_traction_safety_factor];
-    out[OUT_contact_normal_force_N] = st.fn;
-    k = locate(st.tilt, m->g0, m->dg, m->ng, &tt);
-    out[OUT_clamping_force_N] = st.fn * (m->clamping_factor[k] * (1 - tt) + m->clamping_factor[k + 1] * tt);
+    out[OUT_contact_normal_force_N] = st->fn;
+    k = locate(st->tilt, m->g0, m->dg, m->ng, &tt);
+    out[OUT_clamping_force_N] = st->fn * (m->clamping_factor[k] * (1 - tt) + m->clamping_factor[k + 1] * tt);
     out[OUT_ratio_command_saturated] = saturated;
     out[OUT_energy_input_J] = state[ST_e_in]; out[OUT_energy_output_J] = state[ST_e_out];
     out[OUT_energy_slip_J] = state[ST_e_slip]; out[OUT_energy_spin_J] = state[ST_e_spin];
@@ -849,10 +890,7 @@ static void outputs(const CvtModel *m, const double *state, const double *in, in
     out[OUT_input_power_W] = p_in;
     out[OUT_output_power_W] = out[OUT_output_torque_Nm] * in[IN_load_speed_rad_s];
     out[OUT_gross_slip] = sf_rolling < 1.0 ? 1.0 : 0.0;  /* rolling contacts only: at standstill sf means nothing */
-    out[OUT_normal_force_limited] = st.fn_limited;
-    out[OUT_film_temperature_input_max_C] = temps[0][0]; out[OUT_film_temperature_input_mean_C] = temps[0][1];
-    out[OUT_film_temperature_output_max_C] = temps[1][0]; out[OUT_film_temperature_output_mean_C] = temps[1][1];
-    out[OUT_film_temperature_idler_max_C] = temps[2][0]; out[OUT_film_temperature_idler_mean_C] = temps[2][1];
+    out[OUT_normal_force_limited] = st->fn_limited;
     out[OUT_rolling_elements_temperature_C] = state[ST_temp_elements];
     out[OUT_oil_temperature_C] = state[ST_temp_oil];
     out[OUT_housing_temperature_C] = state[ST_temp_housing];
@@ -861,7 +899,10 @@ static void outputs(const CvtModel *m, const double *state, const double *in, in
     out[OUT_energy_heat_rejected_J] = state[ST_e_rejected];
     out[OUT_heat_stored_J] = stored_heat(m, state);
     out[OUT_heat_balance_residual_J] = heat_residual(m, state);
-    out[OUT_bulk_temperature_clamped] = st.bulk_clamped;
+    out[OUT_bulk_temperature_clamped] = st->bulk_clamped;
+    if (defer && !out[OUT_gross_slip]) return 1;
+    deferred_outputs(m, st, state, out);
+    return 0;
 }
 
 /* a state the integration may end in: finite, speeds within MAX_SPEED, the energy audit at round-off */
@@ -893,10 +934,14 @@ static int credible(const CvtModel *m, const double *s, char *msg, int len) {
 }
 
 /* advance by dt (0: only the outputs); returns 0, or an error code with a message (the state is then unchanged) */
-int cvt_step(const CvtModel *m, double *state, const double *in, double dt, double *out, char *msg, int len) {
+int cvt_step(const CvtModel *m, double *state, const double *in, double dt, double *out, CvtStep *last, char *msg,
+             int len) {
     int n, k, saturated = 0, rc, budget, have;
     double entry[CVT_N_STATE];
-    Step last;
+    CvtStep own, *w = last != NULL ? last : &own;
+    Step *work;
+    if (last == NULL) cvt_step_reset(&own);
+    work = &w->st[1 - w->current];  /* the substeps' (the last step's stays for its deferred outputs) */
     msg[0] = 0;
     memcpy(entry, state, sizeof(entry));
     for (k = 0; k < CVT_N_INPUT; k++)
@@ -928,7 +973,7 @@ int cvt_step(const CvtModel *m, double *state, const double *in, double dt, doub
         while (remaining > 0.0) {
             if (sub > remaining) sub = remaining;
             memcpy(save, state, sizeof(save));
-            rc = --budget < 0 ? 3 : substep(m, state, in, sub, &saturated, &last, msg, len);
+            rc = --budget < 0 ? 3 : substep(m, state, in, sub, &saturated, work, msg, len);
             if (rc == 3) snprintf(msg, len, "too many failed internal steps");
             if (rc != 0) {
                 memcpy(state, save, sizeof(save));
@@ -943,8 +988,24 @@ int cvt_step(const CvtModel *m, double *state, const double *in, double dt, doub
         }
     }
     if (!credible(m, state, msg, len)) { memcpy(state, entry, sizeof(entry)); return 13; }
-    outputs(m, state, in, saturated, have ? &last : NULL, out);
+    w->current = 1 - w->current;
+    w->pending = outputs(m, state, in, saturated, work, have, out, last != NULL);
+    if (w->pending) memcpy(w->state, state, sizeof(w->state));
     return 0;
+}
+
+size_t cvt_step_size(void) { return sizeof(CvtStep); }
+
+int cvt_deferred(const CvtModel *m, CvtStep *last, double *outputs) {
+    if (!last->pending) return 0;
+    deferred_outputs(m, &last->st[last->current], last->state, outputs);
+    last->pending = 0;
+    return 1;
+}
+
+void cvt_step_reset(CvtStep *last) {
+    last->current = 0;
+    last->pending = 0;
 }
 
 int cvt_notice(const double *before, const double *after, const double *in, char *msg, int len) {
@@ -1227,7 +1288,7 @@ void cvt_contact_traction(const CvtModel *m, int i, double tilt, double fn, doub
     Traction t;
     Nodes nd;
     locate_contact(&m->contact[i], tilt, log10(fn), u, pow(u, m->film_exponent), m->film_min, temp, &nd);
-    traction(&m->contact[i], &nd, cv, s, &t);
+    traction(&m->contact[i], &nd, cv, s, 0, &t);
     out[0] = t.f; out[1] = t.m; out[2] = t.fc; out[3] = t.fs; out[4] = t.mc; out[5] = t.ms; out[6] = t.pmax; out[7] = t.flim;
     film_rise(&m->contact[i], &nd, cv, s, out + 8);
 }

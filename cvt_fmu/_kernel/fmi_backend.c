@@ -21,6 +21,8 @@ typedef struct {
     size_t clamping_size;
     int parameter[CVT_N_PARAMETER], input[CVT_N_INPUT], output[CVT_N_OUTPUT], speed, ratio;
     CvtModel *model;
+    CvtStep *last;           /* the last step, for its deferred outputs (cvt_kernel.h: CVT_DEFERRED) */
+    int deferred[CVT_N_OUTPUT], n_deferred;  /* their kernel output indices */
     double state[CVT_N_STATE], inputs[CVT_N_INPUT], outputs[CVT_N_OUTPUT];
 } CvtData;
 
@@ -54,6 +56,14 @@ static int cvt_create(Instance *inst, char *msg, size_t len) {
         || map_variables(inst, d, CVT_LAYOUT_INPUT, CVT_N_INPUT, d->input, CAUSALITY_INPUT, msg, len)
         || map_variables(inst, d, CVT_LAYOUT_OUTPUT, CVT_N_OUTPUT, d->output, CAUSALITY_OUTPUT, msg, len))
         return 1;
+    {   /* the outputs the kernel may leave until they are read (each one an output: its compiler checked) */
+        const char *name;
+        while ((name = cvt_layout(CVT_LAYOUT_DEFERRED, d->n_deferred)) != NULL) {
+            int i = 0;
+            while (strcmp(cvt_layout(CVT_LAYOUT_OUTPUT, i), name) != 0) i++;
+            d->deferred[d->n_deferred++] = i;
+        }
+    }
     d->speed = inst_find(inst, "initial_input_speed_rad_s");
     d->ratio = inst_find(inst, "initial_ideal_ratio");
     if (d->speed < 0 || d->ratio < 0) { snprintf(msg, len, "the FMU has no initial speed and ratio parameters"); return 1; }
@@ -77,7 +87,12 @@ static int cvt_create(Instance *inst, char *msg, size_t len) {
             return 1;
         }
     }
-    if ((d->model = (CvtModel *)inst_alloc(inst, cvt_model_size())) == NULL) { snprintf(msg, len, "out of memory"); return 1; }
+    if ((d->model = (CvtModel *)inst_alloc(inst, cvt_model_size())) == NULL
+        || (d->last = (CvtStep *)inst_alloc(inst, cvt_step_size())) == NULL) {
+        snprintf(msg, len, "out of memory");
+        return 1;
+    }
+    cvt_step_reset(d->last);
     return 0;
 }
 
@@ -95,7 +110,8 @@ static int cvt_initialize(Instance *inst, char *msg, size_t len) {
                        d->clamping ? d->clamping_size : 0, msg, (int)len) != 0) return 1;
     cvt_initial_state(d->model, d->state, inst->values[d->speed], inst->values[d->ratio]);
     for (i = 0; i < CVT_N_INPUT; i++) d->inputs[i] = inst->values[d->input[i]];
-    if (cvt_step(d->model, d->state, d->inputs, 0.0, d->outputs, msg, (int)len) != 0) return 1;
+    cvt_step_reset(d->last);
+    if (cvt_step(d->model, d->state, d->inputs, 0.0, d->outputs, NULL, msg, (int)len) != 0) return 1;
     cvt_outputs(inst, d);
     return 0;
 }
@@ -106,7 +122,7 @@ static int cvt_do_step(Instance *inst, double t, double dt, char *msg, size_t le
     int i;
     for (i = 0; i < CVT_N_INPUT; i++) d->inputs[i] = inst->values[d->input[i]];
     memcpy(before, d->outputs, sizeof(before));
-    if (cvt_step(d->model, d->state, d->inputs, dt, d->outputs, msg, (int)len) != 0) return STEP_DISCARD;
+    if (cvt_step(d->model, d->state, d->inputs, dt, d->outputs, d->last, msg, (int)len) != 0) return STEP_DISCARD;
     cvt_outputs(inst, d);
     if (cvt_notice(before, d->outputs, d->inputs, msg, (int)len))
         inst_log(inst, fmi2Warning, "logStatusWarning", "t = %g s: %s", t + dt, msg);
@@ -131,7 +147,19 @@ static int cvt_set_state(Instance *inst, const void *blob, size_t size, char *ms
     for (i = 0; i < CVT_N_STATE; i++)
         if (!isfinite(s[i])) { snprintf(msg, len, "the saved model state is not finite"); return 1; }
     memcpy(d->state, s, sizeof(s));
+    cvt_step_reset(d->last);  /* the layer restores the outputs saved with the state */
     return 0;
+}
+
+/* the deferred outputs of the last step, when one of them is read (vr NULL: any) and they are not computed yet */
+static void cvt_complete(Instance *inst, const fmi2ValueReference *vr, size_t nvr) {
+    CvtData *d = (CvtData *)inst->model;
+    size_t i;
+    int k, wanted = vr == NULL;
+    for (i = 0; i < nvr && !wanted; i++)
+        for (k = 0; k < d->n_deferred; k++) wanted |= (int)vr[i] == d->output[d->deferred[k]];
+    if (wanted && cvt_deferred(d->model, d->last, d->outputs))
+        for (k = 0; k < d->n_deferred; k++) inst->values[d->output[d->deferred[k]]] = d->outputs[d->deferred[k]];
 }
 
 static void cvt_release(Instance *inst) { (void)inst; }
@@ -141,9 +169,10 @@ static void cvt_destroy(Instance *inst) {
     if (d == NULL) return;
     inst_free(inst, d->tables);
     inst_free(inst, d->model);
+    inst_free(inst, d->last);
     inst_free(inst, d);
     inst->model = NULL;
 }
 
-const Backend CVTFMU_BACKEND = {cvt_create, cvt_initialize, cvt_do_step, cvt_get_state, cvt_set_state, cvt_release,
-                                cvt_destroy};
+const Backend CVTFMU_BACKEND = {cvt_create, cvt_initialize, cvt_do_step, cvt_get_state, cvt_set_state, cvt_complete,
+                                cvt_release, cvt_destroy};

@@ -395,4 +395,5 @@ static void py_destroy(Instance *inst) {
     inst->model = NULL;
 }
 
-const Backend CVTFMU_BACKEND = {py_create, py_initialize, py_step, py_get_state, py_set_state, py_release, py_destroy};
+const Backend CVTFMU_BACKEND = {py_create, py_initialize, py_step, py_get_state, py_set_state, NULL, py_release,
+                                py_destroy};

@@ -487,6 +487,7 @@ static fmi2Status get_numbers(fmi2Component c, const char *call, const fmi2Value
     if (inst == NULL) return fmi2Error;
     if ((s = may_get(inst, call)) != fmi2OK || (s = check_refs(inst, call, vr, nvr, value, type)) != fmi2OK
         || (s = initial_outputs(inst, call, vr, nvr)) != fmi2OK) return s;
+    if (inst->built && inst->backend->complete != NULL) inst->backend->complete(inst, vr, nvr);
     for (i = 0; i < nvr; i++)  /* a failed model may hold a non-finite output: never hand it over with fmi2OK */
         if (inst->vars[vr[i]].causality == CAUSALITY_OUTPUT && !isfinite(inst->values[vr[i]]))
             return refuse(inst, call, "the output %s is not finite (%s)", inst->vars[vr[i]].name,
@@ -730,6 +731,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
         *FMUstate = NULL;
     }
     if ((s = new_snapshot(inst)) == NULL) return refuse(inst, "fmi2GetFMUstate", "out of memory");
+    if (inst->built && inst->backend->complete != NULL) inst->backend->complete(inst, NULL, 0);  /* every output saved */
     s->state = inst->state;
     s->built = inst->built;
     s->time = inst->time;

@@ -46,6 +46,9 @@ typedef struct {
     /* the model's state as bytes (allocated with inst_alloc), and its restoration into a built model */
     int (*get_state)(Instance *inst, void **blob, size_t *size, char *msg, size_t len);
     int (*set_state)(Instance *inst, const void *blob, size_t size, char *msg, size_t len);
+    /* make the outputs among vr[0..nvr) (every output when vr is NULL) current before they are read or saved: a
+       backend may leave outputs that are costly and seldom read to be computed then (NULL: it leaves none) */
+    void (*complete)(Instance *inst, const fmi2ValueReference *vr, size_t nvr);
     /* drop the built model (reset), and everything at freeInstance */
     void (*release)(Instance *inst);
     void (*destroy)(Instance *inst);
