@@ -48,6 +48,7 @@ typedef struct {
     const double *newtonian;    /* [nt][nk][nl][ns][2]: kF, kM */
     const double *table;        /* [nt][nk][nl][ns][2][nr][nw][2][4] */
     const double *temperature;  /* [nt][nk][nl][ns][2][nr][nw][2]: the film's max and mean rise [K] (thermal only) */
+    size_t per_table, per_rise; /* the size of one source in each: 2 nr nw 8 and 2 nr nw 2 */
     const double *geometry;     /* [ng][4]: y, a, n.x, n.d */
 } Contact;
 
@@ -165,7 +166,7 @@ typedef struct {
 static void locate_contact(const Contact *c, double tilt, double log_fn, double u, double u_pow, double film_min,
                            double temp, Nodes *nd) {
     double tk, tl, tu = 0.0, tt = 0.0, sum = 0.0, w[8], wu[2] = {1.0, 0.0};  /* speeds js, js + 1 */
-    int n, q, k, l, js = 0, jt = 0;
+    int n, q, k, l, js = 0, jt = 0, corner[8];  /* the corners' offsets (in [nt][nk][nl] units) */
     k = locate_nodes(tilt, c->tilts, c->nk, &tk);
     l = locate_nodes(log_fn, c->log_loads, c->nl, &tl);
     if (c->nt > 1) jt = locate(temp, c->t0, c->dtemp, c->nt, &tt);  /* held beyond the ends */
@@ -182,27 +183,29 @@ static void locate_contact(const Contact *c, double tilt, double log_fn, double 
     for (q = 0; q < 5; q++) nd->sc[q] = 0.0;
     for (n = 0; n < 8; n++) {
         int a = n & 1, b = (n >> 1) & 1, e = n >> 2;
+        const double *row;
         if (w[n] == 0.0 || (a && c->nk < 2) || (b && c->nl < 2) || (e && c->nt < 2)) { w[n] = 0.0; continue; }
-        for (q = 0; q < 5; q++)
-            nd->sc[q] += w[n] * c->log_scalars[(((size_t)(jt + e) * c->nk + k + a) * c->nl + l + b) * 5 + q];
+        corner[n] = ((jt + e) * c->nk + k + a) * c->nl + l + b;
+        row = c->log_scalars + (size_t)corner[n] * 5;
+        for (q = 0; q < 5; q++) nd->sc[q] += w[n] * row[q];
         sum += w[n];
     }
-    for (q = 0; q < 5; q++) nd->sc[q] = exp(nd->sc[q] / sum);
+    for (q = 0; q < (c->thermal ? 3 : 5); q++) nd->sc[q] = exp(nd->sc[q] / sum);  /* (thermal: no kappa, C_h) */
     nd->nsrc = 0;
     nd->kf = nd->km = 0.0;
     for (n = 0; n < 8; n++) {
-        int a = n & 1, b = (n >> 1) & 1, e = n >> 2, j;
+        int j;
         if (w[n] == 0.0) continue;
         for (j = 0; j < 2; j++) {
             double ws = (w[n] / sum) * wu[j];
-            int idx;
+            size_t idx;
             if (ws == 0.0) continue;
-            idx = (((jt + e) * c->nk + k + a) * c->nl + l + b) * c->ns + js + j;
-            nd->src[nd->nsrc] = c->table + (size_t)idx * 2 * c->nr * c->nw * 8;
-            nd->rise[nd->nsrc] = c->thermal ? c->temperature + (size_t)idx * 2 * c->nr * c->nw * 2 : NULL;
+            idx = (size_t)corner[n] * c->ns + js + j;
+            nd->src[nd->nsrc] = c->table + idx * c->per_table;
+            nd->rise[nd->nsrc] = c->thermal ? c->temperature + idx * c->per_rise : NULL;
             nd->wsrc[nd->nsrc++] = ws;
-            nd->kf += ws * c->newtonian[(size_t)idx * 2];
-            nd->km += ws * c->newtonian[(size_t)idx * 2 + 1];
+            nd->kf += ws * c->newtonian[idx * 2];
+            nd->km += ws * c->newtonian[idx * 2 + 1];
         }
     }
     if (c->thermal) {
@@ -215,22 +218,26 @@ static void locate_contact(const Contact *c, double tilt, double log_fn, double 
     nd->last = 0;
 }
 
-/* the sources' Hermite data of cell (half, i, j) blended into cell[lr node][beta node][f, m][value, d]: both fields,
-   or (force_only) f alone. Per corner, the sources summed in registers, in the sources' order; the two beta nodes
-   of a rho node are adjacent in the tables. */
-static void blend(const Contact *c, const Nodes *nd, int half, int i, int j, int force_only, double cell[2][2][2][4]) {
-    int n, a, k;
+/* the sources' Hermite data of cell (half, i, j) blended into cell[lr node][beta node][f, m][value, d]: per corner,
+   the sixteen sums in registers, in the sources' order (each source's row read once; the two beta nodes of a rho
+   node are adjacent in the tables) */
+static void blend(const Contact *c, const Nodes *nd, int half, int i, int j, double cell[2][2][2][4]) {
+    int n, a;
     for (a = 0; a < 2; a++) {
         size_t at = (((size_t)half * c->nr + i + a) * c->nw + j) * 8;
         double *out = &cell[a][0][0][0];
-        for (k = 0; k < 16; k += force_only ? 8 : 4) {  /* four sums at a time: [beta node][field] */
-            double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-            for (n = 0; n < nd->nsrc; n++) {
-                const double *p = nd->src[n] + at + k, w = nd->wsrc[n];
-                s0 += w * p[0]; s1 += w * p[1]; s2 += w * p[2]; s3 += w * p[3];
-            }
-            out[k] = s0; out[k + 1] = s1; out[k + 2] = s2; out[k + 3] = s3;
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0, s5 = 0.0, s6 = 0.0, s7 = 0.0;
+        double s8 = 0.0, s9 = 0.0, s10 = 0.0, s11 = 0.0, s12 = 0.0, s13 = 0.0, s14 = 0.0, s15 = 0.0;
+        for (n = 0; n < nd->nsrc; n++) {
+            const double *p = nd->src[n] + at, w = nd->wsrc[n];
+            s0 += w * p[0]; s1 += w * p[1]; s2 += w * p[2]; s3 += w * p[3];
+            s4 += w * p[4]; s5 += w * p[5]; s6 += w * p[6]; s7 += w * p[7];
+            s8 += w * p[8]; s9 += w * p[9]; s10 += w * p[10]; s11 += w * p[11];
+            s12 += w * p[12]; s13 += w * p[13]; s14 += w * p[14]; s15 += w * p[15];
         }
+        out[0] = s0; out[1] = s1; out[2] = s2; out[3] = s3; out[4] = s4; out[5] = s5; out[6] = s6; out[7] = s7;
+        out[8] = s8; out[9] = s9; out[10] = s10; out[11] = s11; out[12] = s12; out[13] = s13; out[14] = s14;
+        out[15] = s15;
     }
 }
 
@@ -243,14 +250,14 @@ static int blended_cell(const Contact *c, Nodes *nd, int half, int i, int j) {
             return slot;
         }
     slot = 1 - nd->last;
-    blend(c, nd, half, i, j, 0, nd->cell[slot]);
+    blend(c, nd, half, i, j, nd->cell[slot]);
     nd->cell_half[slot] = half; nd->cell_i[slot] = i; nd->cell_j[slot] = j;
     nd->last = slot;
     return slot;
 }
 
 /* bicubic Hermite patch of the blended tables: f, m and their derivatives in (log10 rho, beta); force_only: f and
-   its derivatives alone, from a cell blended for them (the two cells kept are left as they are) */
+   its derivatives alone, from a blend of its own (the two cells kept stay for the Newton iterations) */
 static void patch(const Contact *c, Nodes *nd, double lr, double beta, int force_only, double r[6]) {
     int half = beta > PI_4 ? 1 : 0, i, j, q, a, b;
     double bl = beta - half * PI_4, t, u, hold = 0.0;
@@ -260,7 +267,7 @@ static void patch(const Contact *c, Nodes *nd, double lr, double beta, int force
     if (lr > lr_max) { lr = lr_max; hold = 1.0; }
     i = locate(lr, c->lr0, c->dlr, c->nr, &t);
     j = locate(bl, 0.0, c->dbeta, c->nw, &u);
-    if (force_only) blend(c, nd, half, i, j, 1, own);
+    if (force_only) blend(c, nd, half, i, j, own);
     else cell = nd->cell[blended_cell(c, nd, half, i, j)];
     t2 = t * t; t3 = t2 * t; u2 = u * u; u3 = u2 * u;
     ht[0][0] = 2 * t3 - 3 * t2 + 1; ht[0][1] = -2 * t3 + 3 * t2; ht[1][0] = t3 - 2 * t2 + t; ht[1][1] = t3 - t2;
@@ -583,9 +590,8 @@ static double scaled_norm(const double R[NX], const double scale[NX]) {
     return r;
 }
 
-/* tilt actuator: exact first-order lag towards the commanded tilt, then the rate limit */
-static double actuator(const CvtModel *m, double tilt, const double *in, double h, int *saturated) {
-    double target = tilt_for_ratio(m, in[IN_ratio_command], saturated);
+/* tilt actuator: exact first-order lag towards the commanded tilt (target), then the rate limit */
+static double actuator(const CvtModel *m, double tilt, double target, double h) {
     double next = m->act_tau > 0.0 ? target + (tilt - target) * exp(-h / m->act_tau) : target;
     if (next - tilt > m->act_rate * h) next = tilt + m->act_rate * h;
     if (tilt - next > m->act_rate * h) next = tilt - m->act_rate * h;
@@ -700,13 +706,14 @@ static int converged(const double R[NX], const double scale[NX], const double no
     return 1;
 }
 
-/* one backward-Euler substep in *st; returns 0 on success, with the forces at the accepted state in *st */
-static int substep(const CvtModel *m, double *state, const double *in, double h, int *saturated, Step *st,
+/* one backward-Euler substep towards the commanded tilt `target`, in *st; returns 0 on success, with the forces at the
+   accepted state in *st */
+static int substep(const CvtModel *m, double *state, const double *in, double h, double target, Step *st,
                    char *msg, int len) {
     double x0[NX] = {state[ST_w_in], state[ST_w_roller], state[ST_w_idler], state[ST_w_out]}, x[NX], R[NX], Jac[NX][NX];
     double dx[NX], scale[NX], noise[NX], ts, res, N = m->n_rollers;
     int it, a, i;
-    prepare(m, state, in, actuator(m, state[ST_tilt], in, h, saturated), h, st);
+    prepare(m, state, in, actuator(m, state[ST_tilt], target, h), h, st);
     memcpy(x, x0, sizeof(x));
     residual(m, st, x0, x, R, Jac, noise);
     /* torque scale: the input contact's limiting traction at its body radius, for all rollers */
@@ -937,7 +944,7 @@ static int credible(const CvtModel *m, const double *s, char *msg, int len) {
 int cvt_step(const CvtModel *m, double *state, const double *in, double dt, double *out, CvtStep *last, char *msg,
              int len) {
     int n, k, saturated = 0, rc, budget, have;
-    double entry[CVT_N_STATE];
+    double entry[CVT_N_STATE], target;
     CvtStep own, *w = last != NULL ? last : &own;
     Step *work;
     if (last == NULL) cvt_step_reset(&own);
@@ -960,7 +967,7 @@ int cvt_step(const CvtModel *m, double *state, const double *in, double dt, doub
                  dt, MAX_SUBSTEPS, m->max_step);
         return 12;
     }
-    tilt_for_ratio(m, in[IN_ratio_command], &saturated);
+    target = tilt_for_ratio(m, in[IN_ratio_command], &saturated);
     n = dt > 0.0 ? (int)ceil(dt / m->max_step - 1e-9) : 0;
     if (dt > 0.0 && n < 1) n = 1;
     budget = 64 * n + 1000;  /* substep attempts, so that repeated halving cannot hang the host */
@@ -973,7 +980,7 @@ int cvt_step(const CvtModel *m, double *state, const double *in, double dt, doub
         while (remaining > 0.0) {
             if (sub > remaining) sub = remaining;
             memcpy(save, state, sizeof(save));
-            rc = --budget < 0 ? 3 : substep(m, state, in, sub, &saturated, work, msg, len);
+            rc = --budget < 0 ? 3 : substep(m, state, in, sub, target, work, msg, len);
             if (rc == 3) snprintf(msg, len, "too many failed internal steps");
             if (rc != 0) {
                 memcpy(state, save, sizeof(save));
@@ -1253,11 +1260,13 @@ int cvt_model_init(CvtModel *m, const void *tables, size_t size, const double *d
             }
         snprintf(name, sizeof(name), "contact%d.newtonian", i);
         if ((c->newtonian = block(&f, name, nkl * 2, msg, len)) == NULL) return 1;
+        c->per_table = 2 * (size_t)nr * nw * 8;
+        c->per_rise = 2 * (size_t)nr * nw * 2;
         snprintf(name, sizeof(name), "contact%d.table", i);
-        if ((c->table = block(&f, name, nkl * 2 * (size_t)nr * nw * 8, msg, len)) == NULL) return 1;
+        if ((c->table = block(&f, name, nkl * c->per_table, msg, len)) == NULL) return 1;
         if (thermal) {
             snprintf(name, sizeof(name), "contact%d.temperature", i);
-            if ((c->temperature = block(&f, name, nkl * 2 * (size_t)nr * nw * 2, msg, len)) == NULL) return 1;
+            if ((c->temperature = block(&f, name, nkl * c->per_rise, msg, len)) == NULL) return 1;
         }
         snprintf(name, sizeof(name), "contact%d.geometry", i);
         if ((c->geometry = block(&f, name, ng * 4, msg, len)) == NULL) return 1;
