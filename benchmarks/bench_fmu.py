@@ -28,7 +28,9 @@ W = 209.44
 DRIVE = {"planetary": 20.0, "half-toroidal": 120.0, "full-toroidal": 120.0}
 
 
-def lean_run(path, md, unzipped, dt, stop, torque):
+def lean_run(path, md, unzipped, dt, stop, torque, every_output=False):
+    """Wall time, steps and the last input speed of a lean FMPy master: inputs, step and the coupling outputs at every
+    step (``every_output``: every output, as a host that records them all at every step)."""
     vr = {v.name: v.valueReference for v in md.modelVariables}
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
                     instanceName="bench")
@@ -39,18 +41,21 @@ def lean_run(path, md, unzipped, dt, stop, torque):
     fmu.exitInitializationMode()
     inputs = [vr["input_torque_Nm"], vr["load_speed_rad_s"]]
     outputs = [vr["input_speed_rad_s"], vr["output_torque_Nm"]]
+    if every_output:
+        outputs += [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"
+                    and v.valueReference not in outputs]
     set_real, do_step, get_real = fmu.fmi2SetReal, fmu.fmi2DoStep, fmu.fmi2GetReal
     vri = (ctypes.c_uint * 2)(*inputs)
-    vro = (ctypes.c_uint * 2)(*outputs)
+    vro = (ctypes.c_uint * len(outputs))(*outputs)
     values = (ctypes.c_double * 2)(torque, W)
-    out = (ctypes.c_double * 2)()
+    out = (ctypes.c_double * len(outputs))()
     n = int(round(stop / dt))
     c = fmu.component
     t0 = time.perf_counter()
     for k in range(n):  # a co-simulation step of the master: inputs, step, coupling outputs
         set_real(c, vri, 2, values)
         do_step(c, k * dt, dt, 1)
-        get_real(c, vro, 2, out)
+        get_real(c, vro, len(outputs), out)
     wall = time.perf_counter() - t0
     fmu.terminate()
     fmu.freeInstance()

@@ -3,10 +3,12 @@
 Run: python benchmarks/bench_warm_up.py [--repeat 5] [--skip-cycle] [--reference-fmu PATH]. Prints, as medians of the
 repeats, alternated so that every variant sees the same machine:
 
-* the native CVT FMU per 10 ms step of the midsize car's CVT (600 s simulated at 120 N m, a lean FMPy master, and
-  the C host of the tests), for the cold start (warm_up = 1, 23 degC soak: the thermal nodes and the temperature
-  axis), the hot default (held at 90 degC) and the same car under the papers' isothermal law; with
-  ``--reference-fmu``, also an FMU of that car built by another version (an earlier kernel against today's);
+* the native CVT FMU per 10 ms step of the midsize car's CVT (600 s simulated at 120 N m, a lean FMPy master that
+  reads the coupling outputs at every step, the same reading every output, and the C host of the tests), for the
+  cold start (warm_up = 1, 23 degC soak: the thermal nodes and the temperature axis), the hot default (held at 90
+  degC) and the same car under the papers' isothermal law; with ``--reference-fmu``, also an FMU of that car built by
+  another version (an earlier kernel against today's), and each FMU's time over the reference's per round (the
+  median and quartiles of the rounds' ratios: the machine's load moves whole rounds);
 * the WLTC 3b co-simulation of the CVT car, cold and hot (FMUs built and tables cached beforehand);
 * the quasi-static WLTC 3b, cold and hot, beside FASTSim's 2012 Ford Fusion on UDDS in the same process.
 """
@@ -50,15 +52,20 @@ def main():
         if args.reference_fmu is not None:
             path = str(args.reference_fmu)
             fmus["reference"] = (path, read_model_description(path), extract(path))
-        lean = {label: [] for label in fmus}
+        lean = {(label, every): [] for label in fmus for every in (False, True)}
         for _ in range(args.repeat):
-            for label, (path, md, unzipped) in fmus.items():
-                wall, n, _ = lean_run(path, md, unzipped, 0.01, 600.0, 120.0)
-                lean[label].append(wall / n)
-        for label, (path, md, _) in fmus.items():
-            host = c_host_run(path, md, tmp, 600.0, args.repeat)
-            print(f"  native CVT FMU, {label:16s}: {statistics.median(lean[label]) * 1e6:.2f} us per step through "
-                  f"FMPy, {host * 1e6:.2f} us in a C host")
+            for (label, every), times in lean.items():
+                path, md, unzipped = fmus[label]
+                wall, n, _ = lean_run(path, md, unzipped, 0.01, 600.0, 120.0, every)
+                times.append(wall / n)
+        host = {label: [] for label in fmus}
+        for _ in range(args.repeat):
+            for label, (path, md, _) in fmus.items():
+                host[label].append(c_host_run(path, md, tmp, 600.0, 1))
+        for label in fmus:
+            print(f"  native CVT FMU, {label:16s}: {statistics.median(lean[label, False]) * 1e6:.2f} us per step through "
+                  f"FMPy ({statistics.median(lean[label, True]) * 1e6:.2f} reading every output), "
+                  f"{statistics.median(host[label]) * 1e6:.2f} us in a C host" + _against(label, lean, host))
     if not args.skip_cycle:
         runs = {label: [] for label in ("cold start", "hot")}
         for label in runs:
@@ -94,6 +101,21 @@ def main():
     line += (f"; FASTSim 2012 Ford Fusion on UDDS {statistics.median(fsim) * 1e3:.1f} ms" if fsim
              else "; FASTSim not installed")
     print(line)
+
+
+def _against(label, lean, host):
+    """The FMU's time over the reference FMU's, per round: median (quartiles)."""
+    if label == "reference" or "reference" not in host:
+        return ""
+
+    def ratio(mine, theirs):
+        r = [a / b for a, b in zip(mine, theirs)]
+        q = statistics.quantiles(r, n=4) if len(r) > 1 else (r[0], r[0], r[0])
+        return f"{statistics.median(r):.3f} ({q[0]:.2f}-{q[2]:.2f})"
+
+    return (f"; over the reference, per round: {ratio(lean[label, False], lean['reference', False])} through FMPy, "
+            f"{ratio(lean[label, True], lean['reference', True])} reading every output, "
+            f"{ratio(host[label], host['reference'])} in a C host")
 
 
 if __name__ == "__main__":
