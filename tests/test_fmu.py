@@ -105,7 +105,7 @@ def test_outputs_left_until_read_equal_the_ones_read_at_every_step(fmus):
     assert "traction_safety_factor" in deferred and set(deferred) < set(names)
     pick = [names.index(n) for n in deferred]
     seen, saved = [], None
-    for k in range(160):
+    for k in range(161):
         inputs = {"input_torque_Nm": 40.0 + 0.5 * k, "load_speed_rad_s": 200.0, "ratio_command": 1.0 + 0.002 * k}
         for host in (every, late):
             for key, value in inputs.items():
@@ -118,6 +118,7 @@ def test_outputs_left_until_read_equal_the_ones_read_at_every_step(fmus):
         if k % 40 == 39:
             assert late.get(*deferred) == [seen[-1][i] for i in pick]
     assert len({row[names.index("traction_safety_factor")] for row in seen}) > 100  # it moved
+    # the last step's deferred outputs not read yet: a step whose substeps run and are then rejected leaves them
     late.set("input_torque_Nm", 1e5)  # the speeds run away within the step: rejected, the state kept
     with pytest.raises(FMICallException):
         late.fmu.doStep(late.t, 1.0)

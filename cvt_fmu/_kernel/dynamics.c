@@ -256,25 +256,23 @@ static int blended_cell(const Contact *c, Nodes *nd, int half, int i, int j) {
     return slot;
 }
 
-/* bicubic Hermite patch of the blended tables: f, m and their derivatives in (log10 rho, beta); force_only: f and
-   its derivatives alone, from a blend of its own (the two cells kept stay for the Newton iterations) */
-static void patch(const Contact *c, Nodes *nd, double lr, double beta, int force_only, double r[6]) {
+/* bicubic Hermite patch of the blended tables: f, m and their derivatives in (log10 rho, beta) */
+static void patch(const Contact *c, Nodes *nd, double lr, double beta, double r[6]) {
     int half = beta > PI_4 ? 1 : 0, i, j, q, a, b;
     double bl = beta - half * PI_4, t, u, hold = 0.0;
     double lr_max = c->lr0 + c->dlr * (c->nr - 1);
-    double ht[2][2], hu[2][2], dht[2][2], dhu[2][2], t2, t3, u2, u3, own[2][2][2][4];
-    double (*cell)[2][2][4] = own;
+    double ht[2][2], hu[2][2], dht[2][2], dhu[2][2], t2, t3, u2, u3;
+    double (*cell)[2][2][4];
     if (lr > lr_max) { lr = lr_max; hold = 1.0; }
     i = locate(lr, c->lr0, c->dlr, c->nr, &t);
     j = locate(bl, 0.0, c->dbeta, c->nw, &u);
-    if (force_only) blend(c, nd, half, i, j, own);
-    else cell = nd->cell[blended_cell(c, nd, half, i, j)];
+    cell = nd->cell[blended_cell(c, nd, half, i, j)];
     t2 = t * t; t3 = t2 * t; u2 = u * u; u3 = u2 * u;
     ht[0][0] = 2 * t3 - 3 * t2 + 1; ht[0][1] = -2 * t3 + 3 * t2; ht[1][0] = t3 - 2 * t2 + t; ht[1][1] = t3 - t2;
     hu[0][0] = 2 * u3 - 3 * u2 + 1; hu[0][1] = -2 * u3 + 3 * u2; hu[1][0] = u3 - 2 * u2 + u; hu[1][1] = u3 - u2;
     dht[0][0] = 6 * t2 - 6 * t; dht[0][1] = -6 * t2 + 6 * t; dht[1][0] = 3 * t2 - 4 * t + 1; dht[1][1] = 3 * t2 - 2 * t;
     dhu[0][0] = 6 * u2 - 6 * u; dhu[0][1] = -6 * u2 + 6 * u; dhu[1][0] = 3 * u2 - 4 * u + 1; dhu[1][1] = 3 * u2 - 2 * u;
-    for (q = 0; q < (force_only ? 1 : 2); q++) {
+    for (q = 0; q < 2; q++) {
         double v = 0, vt = 0, vu = 0, dx = c->dlr, dy = c->dbeta;
         for (a = 0; a < 2; a++)
             for (b = 0; b < 2; b++) {
@@ -290,9 +288,8 @@ static void patch(const Contact *c, Nodes *nd, double lr, double beta, int force
     }
 }
 
-/* the traction of a contact from its blended tables at creep velocity cv and spin rate s (force_only: out->f alone
-   is set) */
-static void traction(const Contact *c, Nodes *nd, double cv, double s, int force_only, Traction *out) {
+/* the traction of a contact from its blended tables at creep velocity cv and spin rate s */
+static void traction(const Contact *c, Nodes *nd, double cv, double s, Traction *out) {
     double ay = nd->sc[1], flim = nd->sc[2], sa = s * ay, v2 = cv * cv + sa * sa, v = sqrt(v2);
     double lr = v > 0.0 ? log10(nd->scale * v) : -1e300;
     out->pmax = nd->sc[0];
@@ -307,9 +304,8 @@ static void traction(const Contact *c, Nodes *nd, double cv, double s, int force
         double C = fabs(cv), S = fabs(s), sgc = cv < 0 ? -1.0 : 1.0, sgs = s < 0 ? -1.0 : 1.0;
         double beta = atan2(C, S * ay), r[6];
         double dlr_dC = C / (v2 * LN10), dlr_dS = S * ay * ay / (v2 * LN10), db_dC = S * ay / v2, db_dS = -C * ay / v2;
-        patch(c, nd, lr, beta, force_only, r);
+        patch(c, nd, lr, beta, r);
         out->f = sgc * flim * r[0];
-        if (force_only) return;
         out->fc = flim * (r[1] * dlr_dC + r[2] * db_dC);
         out->fs = sgc * sgs * flim * (r[1] * dlr_dS + r[2] * db_dS);
         out->m = sgs * flim * ay * r[3];
@@ -329,7 +325,7 @@ static double peak_traction(const Contact *c, Nodes *nd, double c0, double f0, d
     Traction t;
     int k, k0, k1;
     if (f0 < 0.0) {
-        traction(c, nd, c0, s, 1, &t);
+        traction(c, nd, c0, s, &t);
         f0 = fabs(t.f);
     }
     best = f0;
@@ -362,7 +358,7 @@ static double peak_traction(const Contact *c, Nodes *nd, double c0, double f0, d
         if (f < before) return best;  /* past the peak */
         before = f;
     }
-    traction(c, nd, lim, s, 1, &t);
+    traction(c, nd, lim, s, &t);
     if (fabs(t.f) > best) best = fabs(t.f);
     return best;
 }
@@ -511,7 +507,7 @@ static void residual(const CvtModel *m, Step *st, const double *x0, const double
         Traction *tr = &st->tr[i];
         double dc[NX] = {0}, ds[NX] = {0};
         contact_state(m, st, x, i, &st->c[i], &st->s[i]);
-        traction(&m->contact[i], &st->nodes[i], st->c[i], st->s[i], 0, tr);
+        traction(&m->contact[i], &st->nodes[i], st->c[i], st->s[i], tr);
         dc[ib] = g[0]; dc[1] = -g[1]; ds[ib] = g[2]; ds[1] = -g[3];
         R[ib] += N * (tr->f * g[0] + tr->m * g[2]);
         R[1] -= tr->f * g[1] + tr->m * g[3];
@@ -803,7 +799,7 @@ static double contact_safety(const CvtModel *m, Step *st, const double *x, int i
                              sgn * lim, st->s[i]);
     } else {
         Traction cap;
-        traction(c, &st->nodes[i], sgn * lim, st->s[i], 1, &cap);
+        traction(c, &st->nodes[i], sgn * lim, st->s[i], &cap);
         best = fabs(cap.f);
     }
     return best / f;
@@ -1297,7 +1293,7 @@ void cvt_contact_traction(const CvtModel *m, int i, double tilt, double fn, doub
     Traction t;
     Nodes nd;
     locate_contact(&m->contact[i], tilt, log10(fn), u, pow(u, m->film_exponent), m->film_min, temp, &nd);
-    traction(&m->contact[i], &nd, cv, s, 0, &t);
+    traction(&m->contact[i], &nd, cv, s, &t);
     out[0] = t.f; out[1] = t.m; out[2] = t.fc; out[3] = t.fs; out[4] = t.mc; out[5] = t.ms; out[6] = t.pmax; out[7] = t.flim;
     film_rise(&m->contact[i], &nd, cv, s, out + 8);
 }

@@ -92,7 +92,6 @@ static int cvt_create(Instance *inst, char *msg, size_t len) {
         snprintf(msg, len, "out of memory");
         return 1;
     }
-    cvt_step_reset(d->last);
     return 0;
 }
 
@@ -110,7 +109,7 @@ static int cvt_initialize(Instance *inst, char *msg, size_t len) {
                        d->clamping ? d->clamping_size : 0, msg, (int)len) != 0) return 1;
     cvt_initial_state(d->model, d->state, inst->values[d->speed], inst->values[d->ratio]);
     for (i = 0; i < CVT_N_INPUT; i++) d->inputs[i] = inst->values[d->input[i]];
-    cvt_step_reset(d->last);
+    cvt_step_reset(d->last);  /* nothing deferred yet (the first step's comes with it) */
     if (cvt_step(d->model, d->state, d->inputs, 0.0, d->outputs, NULL, msg, (int)len) != 0) return 1;
     cvt_outputs(inst, d);
     return 0;
