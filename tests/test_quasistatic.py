@@ -109,21 +109,55 @@ def test_fuel_and_energies_agree_with_the_co_simulation(cycle_runs, cycle):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("cycle", ("wltc3b", "us06", "artemis_urban"))
+@pytest.mark.parametrize("cycle", CYCLES)
 def test_the_baselines_agree_with_their_co_simulation(cycle):
-    """The ideal CVT at the default 1 s within 1.5 % (measured -0.21, -1.37 and -0.98 %), the six-speed with each
-    second in three parts within 2 % (-0.55, -1.04 and -1.81 %: its upshifts' push, which the co-simulated driver
-    brakes away and the quasi-static mode's instant shift gives to the trace; at 1 s Artemis urban is 3.0 % low;
-    docs/studies.md). The six-speed's bound was 1.5 % while its co-simulated fuel at 10 ms was 0.9 % low on Artemis
-    urban (its output shaft's damper torque, docs/powertrain.md section 3)."""
+    """Every cycle at the default 1 s: the ideal CVT within 1.5 % (measured -1.37 to -0.06 %, every energy item within
+    3 %), the six-speed within 1.5 % (-0.20 to +0.78 %), and in three parts within 2 % (+0.07 to +1.82 %;
+    docs/studies.md). Before its shifts' change of speed was put into the interval the shift begins (the forward
+    difference had put it into the one before) the six-speed was 3.04 % low on Artemis urban at 1 s and 1.51 % on
+    JC08."""
     from vehicle.studies.cycle import run_variant
     from vehicle.studies.summary import summarise_cosim
 
     design = resolve(f"midsize_{cycle}")
-    for variant, substeps, bound in (("ideal_cvt", 1, 0.015), ("stepped", 3, 0.02)):
+    for variant, checks in (("ideal_cvt", ((1, 0.015),)), ("stepped", ((1, 0.015), (3, 0.02)))):
         cosim = summarise_cosim(design, variant, run_variant(design, variant))
-        qs = quasi_static(design, variant, substeps=substeps)
-        assert qs.fuel_L_per_100km == pytest.approx(cosim.fuel_L_per_100km, rel=bound), variant
+        for substeps, bound in checks:
+            qs = quasi_static(design, variant, substeps=substeps)
+            assert qs.fuel_L_per_100km == pytest.approx(cosim.fuel_L_per_100km, rel=bound), (variant, substeps)
+        if variant == "ideal_cvt":
+            work = cosim.energy_kJ["engine_work"]
+            for item in ("fuel", "engine_work", "engine_losses", "clutch_slip", "final_drive", "brakes"):
+                assert abs(qs.energy_kJ[item] - cosim.energy_kJ[item]) <= 0.03 * max(cosim.energy_kJ[item], 0.02 * work), item
+
+
+def test_a_shift_changes_the_engine_speed_in_the_interval_it_begins(wltc):
+    """The six-speed's quasi-static run: the inertia torque (engine torque minus the transmission's input torque
+    where the clutch is locked and the engine pulls) of the first interval in a new gear holds the shift's change of
+    the engine speed, J (w_k - w_k-1) / dt, and the last interval in the old gear none of it (the forward
+    difference would give it the other way round); the inertias' work stays the change of their kinetic energy."""
+    from vehicle.studies.quasistatic import _inertia_power, _shifts
+
+    series = quasi_static(wltc, "stepped").series
+    tr = trace(wltc, "stepped")
+    j = sum(tr.inertias)
+    w = series["engine_speed_rpm"] * math.pi / 30.0
+    inertia = series["engine_torque_Nm"] - series["input_torque_Nm"]
+    ratio = series["ratio"]
+    shift = np.nonzero(np.diff(ratio))[0] + 1  # the first intervals in a new gear
+    locked = w > wltc.parameters["stepped"]["clutch"]["engage_full_rpm"] * math.pi / 30.0
+    pulling = series["input_torque_Nm"] > 0.0
+    checked = 0
+    for k in shift:
+        if k + 1 < len(w) and locked[k - 1:k + 2].all() and pulling[k - 1:k + 1].all() and ratio[k + 1] == ratio[k] \
+                and ratio[k - 1] == ratio[k - 2]:
+            dt = tr.dt[k]
+            assert inertia[k] == pytest.approx(j * (w[k] - w[k - 1] + w[k + 1] - w[k]) / dt, rel=1e-6, abs=1e-6)
+            assert inertia[k - 1] == pytest.approx(0.0, abs=1e-9)
+            checked += 1
+    assert checked > 10
+    power = _inertia_power(tr, w, w, _shifts(tr, ratio))
+    assert np.sum(power * tr.dt) == pytest.approx(0.5 * j * (w[-1] ** 2 - w[0] ** 2), rel=1e-9, abs=1e-6)
 
 
 def test_light_engine_braking_burns_what_the_co_simulated_engine_burns(wltc):

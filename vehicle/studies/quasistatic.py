@@ -16,15 +16,16 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
   runs at it unless the ratio saturates; a co-simulation's engine follows its target within 0.05 s). Demands
   beyond the traction capacity are counted and run at the capacity;
 * ideal CVT: the same strategy, lossless; six-speed: the shift schedule of the transmission (the same law,
-  vehicle/components/laws.py) on the engine speed and the throttle, at least ``min_gear_time_s`` in a gear (the
-  0.4 s ratio ramp of a shift is left out);
+  vehicle/components/laws.py) on the engine speed and the throttle, at least ``min_gear_time_s`` in a gear; a shift
+  falls at the start of the interval whose speeds select it, and its change of the engine's speed is that
+  interval's inertia torque (the forward model's ratio ramp, ``shift_time_s`` = 0.4 s, lies in it: :func:`_rate`);
 * launch clutch: locked above its full engagement speed; below it, it slips where its capacity (the engine speed's
   engagement of vehicle/components/clutch.py) cannot carry the torque, the transmission's input torque plus the inertia
   torque of the disc and the transmission's input (on a schedule, one ratio per interval), the engine at the speed
   where it can; open (the engine idling, the brakes doing the work) when the disc turns below the engagement start and the
   torque is negative (the engagement law of the forward model's clutch, inverted);
 * engine: brake torque = the transmission's input torque + the inertia torques of the engine, flywheel, clutch disc
-  and CVT input (J alpha, alpha the forward difference of the interval speeds), the fuel at that torque
+  and CVT input (J alpha, alpha the forward difference of the interval speeds, but for a shift's), the fuel at that torque
   (:func:`engine_fuel`); closed throttle limits the engine braking (the brakes take the rest), fuel cut-off above
   ``fuel_cut_speed_rpm`` at closed throttle, idle at rest. A demand beyond full load is counted and fuelled at
   the full-load BSFC (a co-simulated car falls behind there and makes the work up later).
@@ -263,7 +264,7 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
     w_idle, w_full, w_start = en["idle_speed_rpm"] * RPM, cl["engage_full_rpm"] * RPM, cl["engage_start_rpm"] * RPM
     # a slipping clutch carries the disc's and the transmission input's inertia torque too (known on a schedule,
     # one ratio per interval; the optimiser's candidates leave it out)
-    disc_torque = tr.inertias[1] * _rate(w_in, tr.dt) if ratio.ndim == 1 else np.zeros(shape)
+    disc_torque = tr.inertias[1] * _rate(w_in, tr.dt, _shifts(tr, ratio)) if ratio.ndim == 1 else np.zeros(shape)
     slipping = (w_in < w_full) & (t_in > 0.0)
     w_e = np.where(slipping, np.maximum(w_in, _clutch_speed(cl, t_in + disc_torque)), w_in)
     open_ = moving & (t_in <= 0.0) & (w_in < w_start)  # the disc too slow to drag the engine: the clutch is open
@@ -339,24 +340,47 @@ def _gear_output_torque(tr: Trace, t_in: np.ndarray, ratio: np.ndarray) -> np.nd
     return through_stage(t_in / ratio, t_in >= 0.0, tr.params["transmission"]["gear_efficiency"])
 
 
-def inertia_torque(tr: Trace, engine_speed: np.ndarray, input_speed: np.ndarray) -> np.ndarray:
+def inertia_torque(tr: Trace, engine_speed: np.ndarray, input_speed: np.ndarray,
+                   shifts: np.ndarray | None = None) -> np.ndarray:
     """Inertia torque [N m] at the engine over each interval: the engine and flywheel at the engine speed, the
-    clutch disc and the transmission's input at the input speed (forward differences of the interval speeds)."""
+    clutch disc and the transmission's input at the input speed (the differences of :func:`_rate`; ``shifts``: of
+    :func:`_shifts`)."""
     j_e, j_in = tr.inertias
-    return j_e * _rate(engine_speed, tr.dt) + j_in * _rate(input_speed, tr.dt)
+    return j_e * _rate(engine_speed, tr.dt, shifts) + j_in * _rate(input_speed, tr.dt, shifts)
 
 
-def _rate(w, dt):
-    """Forward difference of the interval speeds [rad/s^2]."""
-    return np.diff(w, append=w[-1:]) / dt
+def _shifts(tr: Trace, ratio: np.ndarray) -> np.ndarray | None:
+    """Where the six-speed's next interval is in another gear (bool per interval); None for the continuously
+    variable cars and for candidate ratios (2-D)."""
+    if tr.variant != "stepped" or ratio.ndim != 1:
+        return None
+    return np.diff(ratio, append=ratio[-1:]) != 0.0
 
 
-def _inertia_power(tr, w_e, w_in):
-    """Power [W] of the inertia torques at the mid-interval speeds: their work is exactly the change of the
-    kinetic energy."""
+def _to_shift(x: np.ndarray, shifts: np.ndarray | None) -> np.ndarray:
+    """Per-interval differences with those across a shift moved to the interval after it, where the shift begins."""
+    if shifts is None:
+        return x
+    moved = np.where(shifts, x, 0.0)
+    return np.where(shifts, 0.0, x) + np.concatenate(([0.0], moved[:-1]))
+
+
+def _rate(w, dt, shifts=None):
+    """Forward difference of the interval speeds [rad/s^2]; across a shift (``shifts``, :func:`_shifts`) the
+    difference is the next interval's: the shift begins there and its ratio ramp (``shift_time_s``, 0.4 s) lies
+    within it. The forward difference would put the change of speed into the interval before the shift: an
+    upshift's flywheel energy into the last interval of the lower gear (where the co-simulated engine still pulls
+    at full throttle), a downshift's spin-up into a deceleration before the pedal comes back (where the car's
+    kinetic energy gives it, which the co-simulated engine pays for after the shift)."""
+    return _to_shift(np.diff(w, append=w[-1:]), shifts) / dt
+
+
+def _inertia_power(tr, w_e, w_in, shifts=None):
+    """Power [W] of the inertia torques at the mid-interval speeds (the differences of :func:`_rate`): their work is
+    exactly the change of the kinetic energy."""
     j_e, j_in = tr.inertias
-    mid = lambda w: 0.5 * (w + np.append(w[1:], w[-1]))  # noqa: E731
-    return j_e * _rate(w_e, tr.dt) * mid(w_e) + j_in * _rate(w_in, tr.dt) * mid(w_in)
+    work = lambda w: _to_shift(np.diff(w, append=w[-1:]) * 0.5 * (w + np.append(w[1:], w[-1])), shifts)  # noqa: E731
+    return (j_e * work(w_e) + j_in * work(w_in)) / tr.dt
 
 
 # ------------------------------------------------------------------------------------------- the strategy
@@ -488,11 +512,12 @@ def _schedule_run(tr: Trace, ratio: np.ndarray) -> tuple[Run, dict]:
     pts = interval_points(tr, ratio)
     dt = tr.dt
     w_e, w_in = pts["engine_speed"], pts["input_speed"]
-    inertia = inertia_torque(tr, w_e, w_in)
+    shifts = _shifts(tr, np.asarray(ratio, float))
+    inertia = inertia_torque(tr, w_e, w_in, shifts)
     t_e = pts["engine_torque"] + np.where(pts["braking"], 0.0, inertia)
     fuel_rate = engine_fuel(tr, w_e, t_e)
     # the engine supplies the inertia power except at closed throttle, where the brakes absorb the difference
-    inertia_power = _inertia_power(tr, w_e, w_in)
+    inertia_power = _inertia_power(tr, w_e, w_in, shifts)
     en = tr.params["engine"]
     fuel_g = float(np.sum(fuel_rate * dt))
     # the disc's inertia torque through a slipping clutch: the engine supplies it at its own speed, the slip takes
