@@ -112,10 +112,10 @@ def test_fuel_and_energies_agree_with_the_co_simulation(cycle_runs, cycle):
 @pytest.mark.parametrize("cycle", CYCLES)
 def test_the_baselines_agree_with_their_co_simulation(cycle):
     """Every cycle at the default 1 s: the ideal CVT within 1.5 % (measured -1.37 to -0.06 %, every energy item within
-    3 %), the six-speed within 1.5 % (-0.20 to +0.78 %), and in three parts within 2 % (+0.07 to +1.82 %;
-    docs/studies.md). Before its shifts' change of speed was put into the interval the shift begins (the forward
-    difference had put it into the one before) the six-speed was 3.04 % low on Artemis urban at 1 s and 1.51 % on
-    JC08."""
+    3 %), the six-speed within 1.5 % (-0.23 to +0.74 %), and in three parts within 2 % (+0.03 to +1.60 %;
+    docs/studies.md). Before its shifts' change of speed was put into the intervals the shift's ramp covers (the
+    forward difference had put it into the one before) the six-speed was 3.04 % low on Artemis urban at 1 s and 1.51 %
+    on JC08."""
     from vehicle.studies.cycle import run_variant
     from vehicle.studies.summary import summarise_cosim
 
@@ -131,33 +131,59 @@ def test_the_baselines_agree_with_their_co_simulation(cycle):
                 assert abs(qs.energy_kJ[item] - cosim.energy_kJ[item]) <= 0.03 * max(cosim.energy_kJ[item], 0.02 * work), item
 
 
-def test_a_shift_changes_the_engine_speed_in_the_interval_it_begins(wltc):
+@pytest.mark.parametrize("substeps,shares", ((1, (1.0,)), (5, (0.5, 0.5))))
+def test_a_shift_changes_the_engine_speed_over_its_ramp(wltc, substeps, shares):
     """The six-speed's quasi-static run: the inertia torque (engine torque minus the transmission's input torque
-    where the clutch is locked and the engine pulls) of the first interval in a new gear holds the shift's change of
-    the engine speed, J (w_k - w_k-1) / dt, and the last interval in the old gear none of it (the forward
-    difference would give it the other way round); the inertias' work stays the change of their kinetic energy."""
+    where the clutch is locked and the engine pulls) of the intervals a shift's 0.4 s ratio ramp covers holds the
+    shift's change of the engine speed, J (w_k - w_k-1) / dt, in the ramp's shares (all of it in the first interval
+    in the new gear at 1 s; half in each of the first two at 0.2 s), and the last interval in the old gear none of
+    it (the forward difference would give it all to that one); the inertias' work stays the change of their
+    kinetic energy."""
     from vehicle.studies.quasistatic import _inertia_power, _shifts
 
-    series = quasi_static(wltc, "stepped").series
-    tr = trace(wltc, "stepped")
+    series = quasi_static(wltc, "stepped", substeps=substeps).series
+    tr = trace(wltc, "stepped", substeps=substeps)
     j = sum(tr.inertias)
     w = series["engine_speed_rpm"] * math.pi / 30.0
     inertia = series["engine_torque_Nm"] - series["input_torque_Nm"]
     ratio = series["ratio"]
-    shift = np.nonzero(np.diff(ratio))[0] + 1  # the first intervals in a new gear
     locked = w > wltc.parameters["stepped"]["clutch"]["engage_full_rpm"] * math.pi / 30.0
     pulling = series["input_torque_Nm"] > 0.0
+    n, m = len(w), len(shares)
     checked = 0
-    for k in shift:
-        if k + 1 < len(w) and locked[k - 1:k + 2].all() and pulling[k - 1:k + 1].all() and ratio[k + 1] == ratio[k] \
-                and ratio[k - 1] == ratio[k - 2]:
-            dt = tr.dt[k]
-            assert inertia[k] == pytest.approx(j * (w[k] - w[k - 1] + w[k + 1] - w[k]) / dt, rel=1e-6, abs=1e-6)
-            assert inertia[k - 1] == pytest.approx(0.0, abs=1e-9)
-            checked += 1
-    assert checked > 10
+    for k in np.nonzero(np.diff(ratio))[0] + 1:  # the first intervals in a new gear
+        window = slice(k - 2, k + m + 1)
+        if k < 2 or k + m + 1 > n or np.count_nonzero(np.diff(ratio[window])) != 1 or not locked[window].all() \
+                or not pulling[k - 1:k + m].all():
+            continue
+        dt = tr.dt[k]
+        for i, share in enumerate(shares):
+            own = w[k + i + 1] - w[k + i]
+            assert inertia[k + i] == pytest.approx(j * (own + share * (w[k] - w[k - 1])) / dt, rel=1e-6, abs=1e-6)
+        assert inertia[k - 1] == pytest.approx(0.0, abs=1e-9)
+        checked += 1
+    assert checked > 5
     power = _inertia_power(tr, w, w, _shifts(tr, ratio))
     assert np.sum(power * tr.dt) == pytest.approx(0.5 * j * (w[-1] ** 2 - w[0] ** 2), rel=1e-9, abs=1e-6)
+
+
+def test_a_deceleration_upshifts_where_it_starts_over_the_upshift_speed(wltc):
+    """The schedule's upshift test reads an interval's start where the speed falls (the co-simulated car's pedal drops
+    at the trace's point, where its speed is highest, and it upshifts at once): on WLTC 3b the quasi-static six-speed
+    upshifts in decelerations whose mean speed in the old gear is below the released pedal's upshift speed, which a
+    test of the mean alone never does; the downshift's test still reads the speed itself."""
+    from vehicle.components.laws import next_gear
+
+    p = wltc.parameters["stepped"]["transmission"]
+    rpm = math.pi / 30.0
+    assert next_gear(2, 5.0, 1600 * rpm, 0.0, p, 1750 * rpm) == 3 and next_gear(2, 5.0, 1600 * rpm, 0.0, p) == 2
+    assert next_gear(2, 5.0, 1000 * rpm, 0.0, p, 1050 * rpm) == 1
+    tr = trace(wltc, "stepped")
+    ratio = quasi_static(wltc, "stepped").series["ratio"]
+    k = np.nonzero(np.diff(ratio) > 0)[0] + 1  # the first intervals after an upshift
+    old_gear_mean = tr.output_speed[k] / ratio[k - 1]
+    lift_foot = (tr.v1[k] < tr.v0[k]) & (old_gear_mean < p["upshift_rpm"] * rpm)
+    assert np.count_nonzero(lift_foot) >= 3
 
 
 def test_light_engine_braking_burns_what_the_co_simulated_engine_burns(wltc):

@@ -94,14 +94,17 @@ def engagement_speed(e: np.ndarray, start_rpm: float, full_rpm: float) -> np.nda
     return (start_rpm + q * (full_rpm - start_rpm)) * RPM
 
 
-def next_gear(gear: int, since_s: float, speed_rad_s: float, pedal: float, p: dict) -> int:
+def next_gear(gear: int, since_s: float, speed_rad_s: float, pedal: float, p: dict,
+              upshift_speed_rad_s: float | None = None) -> int:
     """The gear (1 to :data:`GEARS`) the shift schedule selects from ``gear``, held ``since_s`` [s], at the input
     speed [rad/s] and the pedal (0 to 1): up above upshift_rpm + upshift_rpm_per_pedal pedal, down below
     downshift_rpm + downshift_rpm_per_pedal pedal, after at least ``min_gear_time_s`` in a gear (``p``: the
-    transmission's parameters)."""
+    transmission's parameters). ``upshift_speed_rad_s``: the speed the upshift's test reads, if not the input speed
+    (the quasi-static mode's interval: its start's where that is higher than its mean)."""
     if since_s < p["min_gear_time_s"]:
         return gear
-    if gear < GEARS and speed_rad_s > (p["upshift_rpm"] + p["upshift_rpm_per_pedal"] * pedal) * RPM:
+    up_speed = speed_rad_s if upshift_speed_rad_s is None else upshift_speed_rad_s
+    if gear < GEARS and up_speed > (p["upshift_rpm"] + p["upshift_rpm_per_pedal"] * pedal) * RPM:
         return gear + 1
     if gear > 1 and speed_rad_s < (p["downshift_rpm"] + p["downshift_rpm_per_pedal"] * pedal) * RPM:
         return gear - 1

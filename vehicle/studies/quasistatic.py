@@ -16,9 +16,10 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
   runs at it unless the ratio saturates; a co-simulation's engine follows its target within 0.05 s). Demands
   beyond the traction capacity are counted and run at the capacity;
 * ideal CVT: the same strategy, lossless; six-speed: the shift schedule of the transmission (the same law,
-  vehicle/components/laws.py) on the engine speed and the throttle, at least ``min_gear_time_s`` in a gear; a shift
-  falls at the start of the interval whose speeds select it, and its change of the engine's speed is that
-  interval's inertia torque (the forward model's ratio ramp, ``shift_time_s`` = 0.4 s, lies in it: :func:`_rate`);
+  vehicle/components/laws.py) on the engine speed and the throttle, at least ``min_gear_time_s`` in a gear (the
+  gear most of an interval would run in: :func:`_shift_schedule`); a shift falls at the start of the interval whose
+  speeds select it, and its change of the engine's speed is the inertia torque of the intervals the forward model's
+  ratio ramp covers (``shift_time_s`` = 0.4 s: :func:`_rate`);
 * launch clutch: locked above its full engagement speed; below it, it slips where its capacity (the engine speed's
   engagement of vehicle/components/clutch.py) cannot carry the torque, the transmission's input torque plus the inertia
   torque of the disc and the transmission's input (on a schedule, one ratio per interval), the engine at the speed
@@ -341,7 +342,7 @@ def _gear_output_torque(tr: Trace, t_in: np.ndarray, ratio: np.ndarray) -> np.nd
 
 
 def inertia_torque(tr: Trace, engine_speed: np.ndarray, input_speed: np.ndarray,
-                   shifts: np.ndarray | None = None) -> np.ndarray:
+                   shifts: _Shifts | None = None) -> np.ndarray:
     """Inertia torque [N m] at the engine over each interval: the engine and flywheel at the engine speed, the
     clutch disc and the transmission's input at the input speed (the differences of :func:`_rate`; ``shifts``: of
     :func:`_shifts`)."""
@@ -349,26 +350,58 @@ def inertia_torque(tr: Trace, engine_speed: np.ndarray, input_speed: np.ndarray,
     return j_e * _rate(engine_speed, tr.dt, shifts) + j_in * _rate(input_speed, tr.dt, shifts)
 
 
-def _shifts(tr: Trace, ratio: np.ndarray) -> np.ndarray | None:
-    """Where the six-speed's next interval is in another gear (bool per interval); None for the continuously
-    variable cars and for candidate ratios (2-D)."""
+@dataclass(frozen=True)
+class _Shifts:
+    """The six-speed's shifts over the intervals: the change between the interval speeds across a shift (at
+    ``source``, the last interval in the old gear) goes to the intervals its ratio ramp covers (``target``, each
+    with its ``share`` of the ramp's ``shift_time_s``; the next interval alone at 1 s)."""
+
+    source: np.ndarray  # per pair
+    target: np.ndarray
+    share: np.ndarray
+
+
+def _shifts(tr: Trace, ratio: np.ndarray) -> _Shifts | None:
+    """The shifts of a schedule (one ratio per interval); None for the continuously variable cars and for
+    candidate ratios (2-D)."""
     if tr.variant != "stepped" or ratio.ndim != 1:
         return None
-    return np.diff(ratio, append=ratio[-1:]) != 0.0
+    ramp = tr.params["transmission"]["shift_time_s"]
+    begin, n = tr.time, len(tr.time)
+    end = begin + tr.dt
+    source, target, share = [], [], []
+    for s in np.nonzero(np.diff(ratio) != 0.0)[0].tolist():
+        t0, j = float(begin[s + 1]), s + 1
+        while True:  # the intervals from the shift's to the ramp's end
+            covered = 1.0 if ramp <= 0.0 else (min(float(end[j]), t0 + ramp) - max(float(begin[j]), t0)) / ramp
+            source.append(s)
+            target.append(j)
+            share.append(covered)
+            j += 1
+            if ramp <= 0.0 or j == n or begin[j] >= t0 + ramp - 1e-9:
+                break
+    share_a = np.array(share, float)
+    if len(share_a):  # the ramp cut short by the trace's end: what it covers is all of it
+        totals = np.bincount(source, share_a)[source]
+        share_a = share_a / totals
+    return _Shifts(np.array(source, int), np.array(target, int), share_a)
 
 
-def _to_shift(x: np.ndarray, shifts: np.ndarray | None) -> np.ndarray:
-    """Per-interval differences with those across a shift moved to the interval after it, where the shift begins."""
+def _to_shift(x: np.ndarray, shifts: _Shifts | None) -> np.ndarray:
+    """Per-interval differences with those across a shift moved to the intervals its ramp covers."""
     if shifts is None:
         return x
-    moved = np.where(shifts, x, 0.0)
-    return np.where(shifts, 0.0, x) + np.concatenate(([0.0], moved[:-1]))
+    out = np.array(x, float)
+    first = np.unique(shifts.source)
+    out[first] -= x[first]
+    np.add.at(out, shifts.target, x[shifts.source] * shifts.share)
+    return out
 
 
 def _rate(w, dt, shifts=None):
     """Forward difference of the interval speeds [rad/s^2]; across a shift (``shifts``, :func:`_shifts`) the
-    difference is the next interval's: the shift begins there and its ratio ramp (``shift_time_s``, 0.4 s) lies
-    within it. The forward difference would put the change of speed into the interval before the shift: an
+    difference is the intervals' its ratio ramp covers (``shift_time_s``, 0.4 s: within the next interval at 1 s),
+    where the shift begins and ends. The forward difference would put the change of speed into the interval before the shift: an
     upshift's flywheel energy into the last interval of the lower gear (where the co-simulated engine still pulls
     at full throttle), a downshift's spin-up into a deceleration before the pedal comes back (where the car's
     kinetic energy gives it, which the co-simulated engine pays for after the shift)."""
@@ -459,7 +492,11 @@ def _rate_limited(ratio, dt, table):
 
 def _shift_schedule(tr: Trace) -> np.ndarray:
     """Gear of every interval by the six-speed's schedule (upshift above up0 + up1 throttle, downshift below
-    down0 + down1 throttle, ``min_gear_time_s`` in a gear), as its ratio output over input speed."""
+    down0 + down1 throttle, ``min_gear_time_s`` in a gear), as its ratio output over input speed. The forward
+    model's schedule reads its speed at every step; an interval takes the gear that most of it would run in: the
+    downshift's test reads the interval's mean speed (a falling speed crosses the threshold before the middle), the
+    upshift's the higher of the mean and the start (in a deceleration the pedal drops at the trace's point and the
+    speed is highest there: the co-simulated car upshifts at once, and brakes in the higher gear)."""
     p = tr.params["transmission"]
     gears = [p[f"gear_{k}"] for k in range(1, GEARS + 1)]
     # the throttle and the engine speed of every interval in every gear
@@ -470,11 +507,13 @@ def _shift_schedule(tr: Trace) -> np.ndarray:
     t_ct = m.closed_throttle_torque(w)
     throttle = np.clip((table["engine_torque"] - t_ct) / np.maximum(t_wot - t_ct, 1e-9), 0.0, 1.0)
     throttle = np.where(table["fuel_cut"], 0.0, throttle).tolist()
-    speed = table["input_speed"].tolist()
+    c = tr.params["chassis"]
+    start = (tr.v0 / c["wheel_radius_m"] * c["final_drive_ratio"])[:, None] * np.array(gears)[None, :]
+    speed, up_speed = table["input_speed"].tolist(), np.maximum(start, table["input_speed"]).tolist()
     gear, since, out = 0, 1e9, np.empty(len(tr.dt))
     for k, dt in enumerate(tr.dt.tolist()):
         since += dt
-        chosen = next_gear(gear + 1, since, speed[k][gear], throttle[k][gear], p) - 1  # gear: 0-based here
+        chosen = next_gear(gear + 1, since, speed[k][gear], throttle[k][gear], p, up_speed[k][gear]) - 1  # 0-based
         if chosen != gear:
             gear, since = chosen, 0.0
         out[k] = 1.0 / gears[gear]
