@@ -17,7 +17,7 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
   beyond the traction capacity are counted and run at the capacity;
 * ideal CVT: the same strategy, lossless; six-speed: the shift schedule of the transmission (the same law,
   vehicle/components/laws.py) on the engine speed and the throttle, at least ``min_gear_time_s`` in a gear (the
-  gear most of an interval would run in: :func:`_shift_schedule`); a shift falls at the start of the interval whose
+  gear an interval's middle runs in: :func:`_shift_schedule`); a shift falls at the start of the interval whose
   speeds select it, and its change of the engine's speed is the inertia torque of the intervals the forward model's
   ratio ramp covers (``shift_time_s`` = 0.4 s: :func:`_rate`);
 * launch clutch: locked above its full engagement speed; below it, it slips where its capacity (the engine speed's
@@ -493,10 +493,11 @@ def _rate_limited(ratio, dt, table):
 def _shift_schedule(tr: Trace) -> np.ndarray:
     """Gear of every interval by the six-speed's schedule (upshift above up0 + up1 throttle, downshift below
     down0 + down1 throttle, ``min_gear_time_s`` in a gear), as its ratio output over input speed. The forward
-    model's schedule reads its speed at every step; an interval takes the gear that most of it would run in: the
-    downshift's test reads the interval's mean speed (a falling speed crosses the threshold before the middle), the
-    upshift's the higher of the mean and the start (in a deceleration the pedal drops at the trace's point and the
-    speed is highest there: the co-simulated car upshifts at once, and brakes in the higher gear)."""
+    model's schedule reads its speed at every step and its shift takes ``shift_time_s`` (0.4 s); an interval takes the
+    gear that its middle runs in, a shift counting from its ramp's middle: the tests read the speed (linear over the
+    interval) at the fraction 1/2 - shift_time_s / (2 dt) of it (0.3 at 1 s, its start in parts shorter than the
+    ramp), the upshift's test the start's where it is higher (in a deceleration the pedal drops at the trace's point
+    and the speed is highest there: the co-simulated car upshifts at once, and brakes in the higher gear)."""
     p = tr.params["transmission"]
     gears = [p[f"gear_{k}"] for k in range(1, GEARS + 1)]
     # the throttle and the engine speed of every interval in every gear
@@ -508,8 +509,11 @@ def _shift_schedule(tr: Trace) -> np.ndarray:
     throttle = np.clip((table["engine_torque"] - t_ct) / np.maximum(t_wot - t_ct, 1e-9), 0.0, 1.0)
     throttle = np.where(table["fuel_cut"], 0.0, throttle).tolist()
     c = tr.params["chassis"]
-    start = (tr.v0 / c["wheel_radius_m"] * c["final_drive_ratio"])[:, None] * np.array(gears)[None, :]
-    speed, up_speed = table["input_speed"].tolist(), np.maximum(start, table["input_speed"]).tolist()
+    per_speed = c["final_drive_ratio"] / c["wheel_radius_m"] * np.array(gears)[None, :]  # input speed per car speed
+    fraction = np.maximum(0.5 - 0.5 * p["shift_time_s"] / tr.dt, 0.0)
+    start = tr.v0[:, None] * per_speed
+    read = np.where(table["moving"], (tr.v0 + fraction * (tr.v1 - tr.v0))[:, None] * per_speed, 0.0)
+    speed, up_speed = read.tolist(), np.maximum(start, read).tolist()
     gear, since, out = 0, 1e9, np.empty(len(tr.dt))
     for k, dt in enumerate(tr.dt.tolist()):
         since += dt
