@@ -231,8 +231,9 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
     the stepped car's gear ratio as output over input speed): engine speed and torque without the inertia
     torques, the fuel rate there and its slope in the torque, the transmission's point and the wheel power the
     drivetrain carries (the demand, or with the engine at closed throttle or the clutch open, what reaches the
-    wheels; the brakes take the rest). Arrays of ``ratio``'s shape. The traction CVT's input speed follows from
-    its actual ratio, found by iterating from ``actual_ratio`` (default: the ideal one; one step when given).
+    wheels; the brakes take the rest). Arrays of ``ratio``'s shape, and the schedule's ``shifts`` (:func:`_shifts`).
+    The traction CVT's input speed follows from its actual ratio, found by iterating from ``actual_ratio`` (default:
+    the ideal one; one step when given).
     ``full=False`` leaves out the CVT's losses and what the drivetrain carries where the engine limits it (the
     engine's point is complete): the strategy's and the optimiser's fast path."""
     ratio = np.asarray(ratio, float)
@@ -265,7 +266,8 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
     w_idle, w_full, w_start = en["idle_speed_rpm"] * RPM, cl["engage_full_rpm"] * RPM, cl["engage_start_rpm"] * RPM
     # a slipping clutch carries the disc's and the transmission input's inertia torque too (known on a schedule,
     # one ratio per interval; the optimiser's candidates leave it out)
-    disc_torque = tr.inertias[1] * _rate(w_in, tr.dt, _shifts(tr, ratio)) if ratio.ndim == 1 else np.zeros(shape)
+    shifts = _shifts(tr, ratio)
+    disc_torque = tr.inertias[1] * _rate(w_in, tr.dt, shifts) if ratio.ndim == 1 else np.zeros(shape)
     slipping = (w_in < w_full) & (t_in > 0.0)
     w_e = np.where(slipping, np.maximum(w_in, _clutch_speed(cl, t_in + disc_torque)), w_in)
     open_ = moving & (t_in <= 0.0) & (w_in < w_start)  # the disc too slow to drag the engine: the clutch is open
@@ -299,7 +301,7 @@ def interval_points(tr: Trace, ratio: np.ndarray, actual_ratio: np.ndarray | Non
             "engine_speed": w_e, "engine_torque": t_e, "fuel_rate": fuel, "braking": braking,
             "slip_speed": slip_speed, "disc_torque": disc_torque,
             "clutch_open": open_, "fuel_cut": fuel == 0.0, "cvt": op, "transmission_loss": np.where(moving, losses, 0.0),
-            "carried_wheel_power": carried, "moving": moving,
+            "carried_wheel_power": carried, "moving": moving, "shifts": shifts,
             "traction_limited": op.get("limited", np.zeros(shape, bool)) & moving & ~limited}
 
 
@@ -555,7 +557,7 @@ def _schedule_run(tr: Trace, ratio: np.ndarray) -> tuple[Run, dict]:
     pts = interval_points(tr, ratio)
     dt = tr.dt
     w_e, w_in = pts["engine_speed"], pts["input_speed"]
-    shifts = _shifts(tr, np.asarray(ratio, float))
+    shifts = pts["shifts"]
     inertia = inertia_torque(tr, w_e, w_in, shifts)
     t_e = pts["engine_torque"] + np.where(pts["braking"], 0.0, inertia)
     fuel_rate = engine_fuel(tr, w_e, t_e)
