@@ -112,12 +112,12 @@ def test_fuel_and_energies_agree_with_the_co_simulation(cycle_runs, cycle):
 @pytest.mark.parametrize("cycle", CYCLES)
 def test_the_baselines_agree_with_their_co_simulation(cycle):
     """Every cycle at the default 1 s: the ideal CVT within 1.5 % (measured -1.37 to -0.06 %), the six-speed within
-    1.5 % (-0.12 to +1.01 %), each with every energy item within 3 % (of the item, or of 2 % of the engine work)
-    but the six-speed's brakes, which are held within 7 % (-6.5 % on WLTC 1, within 1.7 % on the others: issue 17's
-    3 % not met); the six-speed in three parts within 2.5 % (+0.14 to +2.24 %; docs/studies.md). Before its shifts'
-    change of speed went into the intervals the shift's ramp covers (the forward difference had put it into the one
-    before) and its schedule read the speed where the ramp's middle falls at the interval's, the six-speed was 3.04 %
-    low on Artemis urban at 1 s and 1.51 % on JC08, its brakes up to 16 % low."""
+    1.5 % (-0.12 to +1.01 %), each with every energy item within 3 % (of the item, or of 2 % of the engine work;
+    measured 2.7 % at most) but the six-speed's brakes, which are held within 5 % (-4.3 % on WLTC 1, within 1.1 % on
+    the others: issue 17's 3 % not met); the six-speed in three parts within 2.5 % (+0.14 to +2.24 %;
+    docs/studies.md). Before its shifts' change of speed went into the intervals the shift's ramp covers (the forward
+    difference had put it into the one before) and its schedule read the speed where the ramp's middle falls at the
+    interval's, the six-speed was 3.04 % low on Artemis urban at 1 s and 1.51 % on JC08, its brakes up to 16 % low."""
     from vehicle.studies.cycle import run_variant
     from vehicle.studies.summary import summarise_cosim
 
@@ -129,7 +129,7 @@ def test_the_baselines_agree_with_their_co_simulation(cycle):
             assert qs.fuel_L_per_100km == pytest.approx(cosim.fuel_L_per_100km, rel=bound), (variant, substeps)
         work = cosim.energy_kJ["engine_work"]
         for item in ("fuel", "engine_work", "engine_losses", "clutch_slip", "final_drive", "brakes"):
-            bound = 0.07 if (variant, item) == ("stepped", "brakes") else 0.03
+            bound = 0.05 if (variant, item) == ("stepped", "brakes") else 0.03
             assert abs(qs.energy_kJ[item] - cosim.energy_kJ[item]) <= bound * max(cosim.energy_kJ[item], 0.02 * work), \
                 (variant, item)
 
@@ -137,11 +137,11 @@ def test_the_baselines_agree_with_their_co_simulation(cycle):
 @pytest.mark.parametrize("substeps,shares", ((1, (1.0,)), (5, (0.5, 0.5))))
 def test_a_shift_changes_the_engine_speed_over_its_ramp(wltc, substeps, shares):
     """The six-speed's quasi-static run: the inertia torque (engine torque minus the transmission's input torque
-    where the clutch is locked and the engine pulls) of the intervals a shift's 0.4 s ratio ramp covers holds the
-    shift's change of the engine speed, J (w_k - w_k-1) / dt, in the ramp's shares (all of it in the first interval
-    in the new gear at 1 s; half in each of the first two at 0.2 s), and the last interval in the old gear none of
-    it (the forward difference would give it all to that one); the inertias' work stays the change of their
-    kinetic energy."""
+    where the clutch is locked, the engine pulls and is not held at closed throttle) of the intervals a shift's 0.4 s
+    ratio ramp covers holds the shift's change of the engine speed, J (w_k - w_k-1) / dt, in the ramp's shares (all
+    of it in the first interval in the new gear at 1 s; half in each of the first two at 0.2 s), and the last
+    interval in the old gear none of it (the forward difference would give it all to that one); the inertias' work
+    stays the change of their kinetic energy."""
     from vehicle.studies.quasistatic import _inertia_power, _shifts
 
     series = quasi_static(wltc, "stepped", substeps=substeps).series
@@ -151,7 +151,8 @@ def test_a_shift_changes_the_engine_speed_over_its_ramp(wltc, substeps, shares):
     inertia = series["engine_torque_Nm"] - series["input_torque_Nm"]
     ratio = series["ratio"]
     locked = w > wltc.parameters["stepped"]["clutch"]["engage_full_rpm"] * math.pi / 30.0
-    pulling = series["input_torque_Nm"] > 0.0
+    above = series["engine_torque_Nm"] > wltc.engine_map.closed_throttle_torque(w) + 1e-6  # not held at closed throttle
+    pulling = (series["input_torque_Nm"] > 0.0) & above
     n, m = len(w), len(shares)
     checked = 0
     for k in np.nonzero(np.diff(ratio))[0] + 1:  # the first intervals in a new gear
@@ -187,6 +188,20 @@ def test_a_deceleration_upshifts_where_it_starts_over_the_upshift_speed(wltc):
     old_gear_mean = tr.output_speed[k] / ratio[k - 1]
     lift_foot = (tr.v1[k] < tr.v0[k]) & (old_gear_mean < p["upshift_rpm"] * rpm)
     assert np.count_nonzero(lift_foot) >= 3
+
+
+@pytest.mark.parametrize("variant", ("stepped", "cvt"))
+def test_a_flywheel_slowing_faster_than_closed_throttle_takes_pushes_into_the_brakes(wltc, variant):
+    """Where an interval's inertia torque would take the engine below its closed-throttle torque (an upshift at light
+    load, a ratio falling in a coast), the engine stays at closed throttle and the brakes take what the flywheel
+    pushes: no quasi-static engine torque below closed throttle, and the work still balances."""
+    series = quasi_static(wltc, variant).series
+    w = series["engine_speed_rpm"] * math.pi / 30.0
+    t_ct = wltc.engine_map.closed_throttle_torque(w)
+    moving = series["speed_kmh"] > 0.0
+    assert np.all(series["engine_torque_Nm"][moving] >= t_ct[moving] - 1e-9)
+    at_closed_throttle = moving & (np.abs(series["engine_torque_Nm"] - t_ct) < 1e-9) & (series["input_torque_Nm"] > t_ct)
+    assert np.count_nonzero(at_closed_throttle & (series["brake_power_W"] > 0.0)) >= 3
 
 
 def test_a_braked_downshift_waits_for_the_speed_where_its_ramp_ends_before_the_middle(wltc):

@@ -27,7 +27,8 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
   torque is negative (the engagement law of the forward model's clutch, inverted);
 * engine: brake torque = the transmission's input torque + the inertia torques of the engine, flywheel, clutch disc
   and CVT input (J alpha, alpha the forward difference of the interval speeds, but for a shift's), the fuel at that torque
-  (:func:`engine_fuel`); closed throttle limits the engine braking (the brakes take the rest), fuel cut-off above
+  (:func:`engine_fuel`); closed throttle limits the engine braking, an inertia torque's too (the brakes take the
+  rest: what a flywheel slowing faster than the engine's drag allows pushes the car off the trace), fuel cut-off above
   ``fuel_cut_speed_rpm`` at closed throttle, idle at rest. A demand beyond full load is counted and fuelled at
   the full-load BSFC (a co-simulated car falls behind there and makes the work up later).
 
@@ -560,6 +561,11 @@ def _schedule_run(tr: Trace, ratio: np.ndarray) -> tuple[Run, dict]:
     shifts = pts["shifts"]
     inertia = inertia_torque(tr, w_e, w_in, shifts)
     t_e = pts["engine_torque"] + np.where(pts["braking"], 0.0, inertia)
+    # an inertia torque that would take the engine below closed throttle (a flywheel slowing faster than the engine's
+    # drag can take, as in an upshift at light load) pushes the car: the trace is kept by the brakes
+    t_ct = tr.engine_map.closed_throttle_torque(w_e)
+    pushed = np.where(tr.moving & ~pts["braking"], np.maximum(t_ct - t_e, 0.0), 0.0) * w_e
+    t_e = t_e + pushed / np.maximum(w_e, 1e-9)
     fuel_rate = engine_fuel(tr, w_e, t_e)
     # the engine supplies the inertia power except at closed throttle, where the brakes absorb the difference
     inertia_power = _inertia_power(tr, w_e, w_in, shifts)
@@ -569,12 +575,12 @@ def _schedule_run(tr: Trace, ratio: np.ndarray) -> tuple[Run, dict]:
     # the difference
     slip_speed, disc_torque = pts["slip_speed"], pts["disc_torque"]
     slip = (pts["input_torque"] + disc_torque) * slip_speed * dt
-    work = float(np.sum((pts["engine_torque"] * w_e + np.where(pts["braking"], 0.0, inertia_power)
+    work = float(np.sum((pts["engine_torque"] * w_e + np.where(pts["braking"], 0.0, inertia_power) + pushed
                          + disc_torque * slip_speed) * dt))
     wheel_power = tr.wheel_power
     carried = pts["carried_wheel_power"]
     released = np.where(pts["braking"], inertia_power, 0.0)
-    brakes = np.where(tr.moving, np.maximum(carried - wheel_power - released, 0.0), 0.0) * dt
+    brakes = (np.where(tr.moving, np.maximum(carried - wheel_power - released, 0.0), 0.0) + pushed) * dt
     eta = tr.params["chassis"]["final_drive_efficiency"]
     p_fd = pts["final_drive_torque"] * tr.output_speed
     fd = np.abs(np.where(p_fd >= 0.0, p_fd * (1.0 - eta), carried * (1.0 - eta))) * dt
