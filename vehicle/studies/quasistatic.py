@@ -26,9 +26,9 @@ the engine at its BSFC map. Interval by interval (the trace's own 1 s, or ``subs
   where it can; open (the engine idling, the brakes doing the work) when the disc turns below the engagement start and the
   torque is negative (the engagement law of the forward model's clutch, inverted);
 * engine: brake torque = the transmission's input torque + the inertia torques of the engine, flywheel, clutch disc
-  and CVT input (J alpha, alpha the forward difference of the interval speeds, but for a shift's), the fuel at that torque
-  (:func:`engine_fuel`); closed throttle limits the engine braking, an inertia torque's too (the brakes take the
-  rest: what a flywheel slowing faster than the engine's drag allows pushes the car off the trace), fuel cut-off above
+  and CVT input (J alpha, alpha the forward difference of the interval speeds, a shift's over its ramp), the fuel at
+  that torque (:func:`engine_fuel`); closed throttle limits the engine braking, an inertia torque's too (the brakes
+  take the rest: a flywheel slowing faster than the engine's drag allows pushes the car off the trace), fuel cut-off above
   ``fuel_cut_speed_rpm`` at closed throttle, idle at rest. A demand beyond full load is counted and fuelled at
   the full-load BSFC (a co-simulated car falls behind there and makes the work up later).
 
@@ -403,11 +403,11 @@ def _to_shift(x: np.ndarray, shifts: _Shifts | None) -> np.ndarray:
 
 def _rate(w, dt, shifts=None):
     """Forward difference of the interval speeds [rad/s^2]; across a shift (``shifts``, :func:`_shifts`) the
-    difference is the intervals' its ratio ramp covers (``shift_time_s``, 0.4 s: within the next interval at 1 s),
-    where the shift begins and ends. The forward difference would put the change of speed into the interval before the shift: an
-    upshift's flywheel energy into the last interval of the lower gear (where the co-simulated engine still pulls
-    at full throttle), a downshift's spin-up into a deceleration before the pedal comes back (where the car's
-    kinetic energy gives it, which the co-simulated engine pays for after the shift)."""
+    difference goes to the intervals its ratio ramp covers (``shift_time_s``, 0.4 s: the next interval alone at 1 s).
+    The forward difference would put the change of speed into the interval before the shift: an upshift's flywheel
+    energy into the last interval of the lower gear, where the co-simulated engine still pulls, a downshift's spin-up
+    into a deceleration before the pedal comes back, where the car's kinetic energy would give it while the
+    co-simulated engine pays for it after the shift."""
     return _to_shift(np.diff(w, append=w[-1:]), shifts) / dt
 
 
@@ -563,9 +563,9 @@ def _schedule_run(tr: Trace, ratio: np.ndarray) -> tuple[Run, dict]:
     t_e = pts["engine_torque"] + np.where(pts["braking"], 0.0, inertia)
     # an inertia torque that would take the engine below closed throttle (a flywheel slowing faster than the engine's
     # drag can take, as in an upshift at light load) pushes the car: the trace is kept by the brakes
-    t_ct = tr.engine_map.closed_throttle_torque(w_e)
-    pushed = np.where(tr.moving & ~pts["braking"], np.maximum(t_ct - t_e, 0.0), 0.0) * w_e
-    t_e = t_e + pushed / np.maximum(w_e, 1e-9)
+    held = np.where(tr.moving & ~pts["braking"], np.maximum(t_e, tr.engine_map.closed_throttle_torque(w_e)), t_e)
+    pushed = (held - t_e) * w_e  # [W]
+    t_e = held
     fuel_rate = engine_fuel(tr, w_e, t_e)
     # the engine supplies the inertia power except at closed throttle, where the brakes absorb the difference
     inertia_power = _inertia_power(tr, w_e, w_in, shifts)
