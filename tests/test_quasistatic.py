@@ -122,11 +122,13 @@ def test_the_baselines_agree_with_their_co_simulation(cycle):
     from vehicle.studies.summary import summarise_cosim
 
     design = resolve(f"midsize_{cycle}")
-    for variant, checks in (("ideal_cvt", ((1, 0.015),)), ("stepped", ((3, 0.025), (1, 0.015)))):
+    for variant in ("ideal_cvt", "stepped"):
         cosim = summarise_cosim(design, variant, run_variant(design, variant))
-        for substeps, bound in checks:
-            qs = quasi_static(design, variant, substeps=substeps)
-            assert qs.fuel_L_per_100km == pytest.approx(cosim.fuel_L_per_100km, rel=bound), (variant, substeps)
+        qs = quasi_static(design, variant)
+        assert qs.fuel_L_per_100km == pytest.approx(cosim.fuel_L_per_100km, rel=0.015), variant
+        if variant == "stepped":
+            fine = quasi_static(design, variant, substeps=3)
+            assert fine.fuel_L_per_100km == pytest.approx(cosim.fuel_L_per_100km, rel=0.025)
         work = cosim.energy_kJ["engine_work"]
         for item in ("fuel", "engine_work", "engine_losses", "clutch_slip", "final_drive", "brakes"):
             bound = 0.05 if (variant, item) == ("stepped", "brakes") else 0.03

@@ -138,9 +138,9 @@ def trace(design: Design, variant: str = "cvt", substeps: int = 1, opmap: Operat
     m_eff = c["mass_kg"] + c["wheel_inertia_kg_m2"] / c["wheel_radius_m"] ** 2
     energy = {"kinetic": 0.5 * m_eff * (v1**2 - v0**2), **road_load(c).interval_energies_J(v0, v1, dt)}
     p_wheel = sum(energy.values()) / dt
-    eta, i_fd, r_w = c["final_drive_efficiency"], c["final_drive_ratio"], c["wheel_radius_m"]
+    eta = c["final_drive_efficiency"]
     p_fd = into_stage(p_wheel, p_wheel >= 0.0, eta)
-    w_out = 0.5 * (v0 + v1) / r_w * i_fd
+    w_out = _final_drive_speed(c, 0.5 * (v0 + v1))
     moving = w_out > 1e-6
     t_out = np.divide(p_fd, w_out, out=np.zeros_like(p_fd), where=moving)
     inertia_out = np.zeros_like(t_out)
@@ -148,7 +148,7 @@ def trace(design: Design, variant: str = "cvt", substeps: int = 1, opmap: Operat
         cvt = design.cvt
         params["cvt_inertias"] = dict(cvt.inertias_kg_m2)
         params["tilt_rate"] = {**_tilt_table(cvt.variator), "rate_rad_s": cvt.dynamic.actuator_rate_limit_rad_s}
-        inertia_out = params["cvt_inertias"]["output"] * (v1 - v0) / r_w * i_fd / dt
+        inertia_out = params["cvt_inertias"]["output"] * _final_drive_speed(c, v1 - v0) / dt
         t_out = t_out + inertia_out
         if opmap is not None and design.warm_up is not None:
             raise ValueError("an operating map given for a CVT that warms up: its maps are over the temperature "
@@ -160,6 +160,11 @@ def trace(design: Design, variant: str = "cvt", substeps: int = 1, opmap: Operat
                      moving, inertia_out, maps, temperature)
     return Trace(design, variant, dt, fine[:-1], v0, v1, params, design.engine_map, energy, w_out, t_out,
                  moving, inertia_out)
+
+
+def _final_drive_speed(chassis: dict, v: np.ndarray) -> np.ndarray:
+    """Speed [rad/s] of the final drive's input (the transmission's output) at the car's speed v [m/s]."""
+    return v / chassis["wheel_radius_m"] * chassis["final_drive_ratio"]
 
 
 @functools.lru_cache(maxsize=32)
@@ -511,11 +516,10 @@ def _shift_schedule(tr: Trace) -> np.ndarray:
     t_ct = m.closed_throttle_torque(w)
     throttle = np.clip((table["engine_torque"] - t_ct) / np.maximum(t_wot - t_ct, 1e-9), 0.0, 1.0)
     throttle = np.where(table["fuel_cut"], 0.0, throttle).tolist()
-    c = tr.params["chassis"]
-    per_speed = c["final_drive_ratio"] / c["wheel_radius_m"] * np.array(gears)[None, :]  # input speed per car speed
+    c, per_gear = tr.params["chassis"], np.array(gears)[None, :]
     fraction = np.maximum(0.5 - 0.5 * p["shift_time_s"] / tr.dt, 0.0)
-    start = tr.v0[:, None] * per_speed
-    read = np.where(table["moving"], (tr.v0 + fraction * (tr.v1 - tr.v0))[:, None] * per_speed, 0.0)
+    start = _final_drive_speed(c, tr.v0)[:, None] * per_gear
+    read = np.where(table["moving"], _final_drive_speed(c, tr.v0 + fraction * (tr.v1 - tr.v0))[:, None] * per_gear, 0.0)
     speed, up_speed = read.tolist(), np.maximum(start, read).tolist()
     gear, since, out = 0, 1e9, np.empty(len(tr.dt))
     for k, dt in enumerate(tr.dt.tolist()):
